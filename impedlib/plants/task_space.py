@@ -52,6 +52,15 @@ def _sigma_min_2xn(rows) -> float:
     """Smallest singular value of one 2 x n matrix given as two lists of floats (see :func:`sigma_min`)."""
     a, b = rows
     n = len(a)
+    if n == 2:                                    # the square case, unrolled (the common one)
+        a0, a1 = a
+        b0, b1 = b
+        w = a0 * b1 - a1 * b0
+        aa = a0 * a0 + a1 * a1
+        bb = b0 * b0 + b1 * b1
+        ab = a0 * b0 + a1 * b1
+        lmax = 0.5 * (aa + bb + math.sqrt((aa - bb) ** 2 + 4.0 * ab * ab))
+        return abs(w) / math.sqrt(lmax) if lmax > 0.0 else 0.0
     aa = sum(x * x for x in a)
     bb = sum(x * x for x in b)
     ab = sum(x * y for x, y in zip(a, b, strict=True))
@@ -198,9 +207,10 @@ def check_regular(J, tol: float, *, reach: float = 1.0, where: str = "task-space
 def _inv_sym(A: np.ndarray) -> np.ndarray:
     """Inverse of symmetric matrices (closed form for one 2x2), symmetrised against rounding."""
     if A.shape == (2, 2):
-        a, b, c, d = A.ravel().tolist()
+        (a, b), (c, d) = A.tolist()
         det = a * d - b * c
-        return np.array([[d / det, -0.5 * (b + c) / det], [-0.5 * (b + c) / det, a / det]])
+        off = -0.5 * (b + c) / det
+        return np.array([[d / det, off], [off, a / det]])
     out = np.linalg.inv(A)
     return 0.5 * (out + _swap(out))
 
