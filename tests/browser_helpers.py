@@ -167,7 +167,7 @@ def _run_id() -> str:
 
 
 def course_has_lessons() -> bool:
-    from impedlib.book import find_lessons
+    from impedlib.course.book import find_lessons
 
     return bool(find_lessons(ROOT / "lectures")) and bool(find_lessons(ROOT / "solutions"))
 
@@ -196,7 +196,7 @@ def built_book(variant: str, shared_tmp: Path) -> Path:
     A lock file serialises the build; a marker file with the run id says it is done. A failed build
     raises in every test that asks for it.
     """
-    from impedlib.book import build_book
+    from impedlib.course.book import build_book
 
     shared_tmp.mkdir(parents=True, exist_ok=True)
     site = shared_tmp / f"book-{variant}"

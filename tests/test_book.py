@@ -14,8 +14,8 @@ import nbformat
 import pytest
 from browser_helpers import ROOT, built_book, course_has_lessons, run_tmp
 
-from impedlib import book
-from impedlib.book import BookError, find_external_references, find_lessons, prepare_notebook
+from impedlib.course import book
+from impedlib.course.book import BookError, find_external_references, find_lessons, prepare_notebook
 
 needs_lessons = pytest.mark.skipif(not course_has_lessons(),
                                    reason="no lessons in lectures/ and solutions/ yet")

@@ -24,7 +24,7 @@ from browser_helpers import (
     skip_reason,
 )
 
-from impedlib.book import find_lessons
+from impedlib.course.book import find_lessons
 
 pytestmark = [
     pytest.mark.browser,

@@ -43,7 +43,7 @@ def _has_widget(path: Path) -> bool:
 
 
 def _lectures_with_widgets() -> list[str]:
-    from impedlib.book import find_lessons
+    from impedlib.course.book import find_lessons
 
     found = [p.name for p in find_lessons(ROOT / "lectures") if _has_widget(p)]
     return found[:1] or [TINY]  # one lecture is enough: each run costs a kernel and a browser

@@ -6,8 +6,8 @@ import subprocess
 import sys
 
 import impedlib
-from impedlib import cli
-from impedlib.lab import lab_command
+from impedlib.course import cli
+from impedlib.course.lab import lab_command
 
 
 def test_python_m_impedlib_version():

@@ -9,9 +9,9 @@ import nbformat
 import pytest
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook, new_output
 
-from impedlib import course
-from impedlib.cli import main as cli_main
-from impedlib.course import CourseError
+from impedlib.course import build as course
+from impedlib.course.cli import main as cli_main
+from impedlib.course.build import CourseError
 from impedlib.grading import Case, Exercise, register_lesson, unregister_lesson
 
 

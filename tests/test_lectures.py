@@ -18,7 +18,7 @@ import nbformat
 import pytest
 
 from impedlib import course
-from impedlib.lab import course_root
+from impedlib.course.layout import course_root
 
 ROOT = course_root()
 SOLUTIONS = ROOT / "solutions"

@@ -119,7 +119,7 @@ def build_bundle(lesson: str, out: str | Path, *, lectures: str | Path | None = 
     """
     from .. import __version__
     from ..errors import ParameterError
-    from ..lab import course_root
+    from ..course.layout import course_root
     from . import get_exercise
     from ._plan import find_lecture, lecture_exercises, parse_notebook
 

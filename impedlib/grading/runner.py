@@ -36,14 +36,14 @@ __all__ = ["grade", "find_submissions", "default_lectures", "add_arguments", "ru
 
 
 def default_lectures() -> Path:
-    """The course's ``lectures/`` folder (found by :func:`impedlib.lab.course_root`).
+    """The course's ``lectures/`` folder (found by :func:`impedlib.course.layout.course_root`).
 
     Examples
     --------
     >>> default_lectures().name
     'lectures'
     """
-    from ..lab import course_root
+    from ..course.layout import course_root
 
     return course_root() / "lectures"
 

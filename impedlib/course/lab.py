@@ -11,14 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-
-def course_root() -> Path:
-    """The folder that holds ``lectures/`` and ``solutions/`` (the repository root of an editable install)."""
-    here = Path(__file__).resolve().parent.parent
-    for candidate in (Path.cwd(), here):
-        if (candidate / "lectures").is_dir() or (candidate / "solutions").is_dir():
-            return candidate
-    return here
+from .layout import course_root
 
 
 def lab_command(notebook_dir: Path, extra: list[str] | None = None, *, is_root: bool | None = None) -> list[str]:

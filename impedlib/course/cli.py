@@ -16,13 +16,15 @@ import argparse
 import importlib
 import sys
 
+from .. import __version__
+
 # command -> (module, one-line help)
 COMMANDS = {
-    "lab": ("impedlib.lab", "open the course notebooks (lectures/) in JupyterLab"),
-    "course": ("impedlib.course", "generate lectures/ from solutions/ (build) or check they are in step"),
+    "lab": ("impedlib.course.lab", "open the course notebooks (lectures/) in JupyterLab"),
+    "course": ("impedlib.course.build", "generate lectures/ from solutions/ (build) or check they are in step"),
     "grade": ("impedlib.grading.runner", "grade student notebooks safely, with feedback"),
     "gradescope": ("impedlib.grading.gradescope", "build a Gradescope autograder bundle for a lesson"),
-    "book": ("impedlib.book", "build the course book (static HTML, works offline)"),
+    "book": ("impedlib.course.book", "build the course book (static HTML, works offline)"),
 }
 
 
@@ -51,8 +53,6 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser(selected)
     args = parser.parse_args(argv)
     if args.version:
-        from . import __version__
-
         print(__version__)
         return 0
     if args.command is None:

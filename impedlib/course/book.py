@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures
+import copy
 import hashlib
 import os
 import pkgutil
@@ -43,6 +44,13 @@ import time
 from collections.abc import Sequence
 from html.parser import HTMLParser
 from pathlib import Path
+
+import nbformat
+
+import impedlib
+
+from ..errors import ImpedlibError, ParameterError
+from .layout import course_root, lesson_notebooks
 
 __all__ = [
     "VARIANTS",
@@ -67,7 +75,7 @@ MATHJAX_PACKAGE = "mathjax@3"
 _PAGES = ("index.md", "conventions.md", "api.md")
 _LESSON_SOURCE = {"student": "lectures", "instructor": "solutions"}
 # modules documented in the API reference: every public module except these
-_API_SKIP = ("impedlib.__main__", "impedlib.cli", "impedlib.grading.lessons")
+_API_SKIP = ("impedlib.__main__", "impedlib.course.cli", "impedlib.grading.lessons")
 
 _SETUP_SOURCE = """\
 # Added by `impedlib book build` to the book's copy of this lesson (not part of the lesson).
@@ -104,7 +112,7 @@ except NameError:  # not IPython
 """
 
 
-class BookError(RuntimeError):
+class BookError(ImpedlibError):
     """The book could not be built (missing notebooks, MathJax, a failing lesson, a warning...)."""
 
 
@@ -113,8 +121,6 @@ class BookError(RuntimeError):
 
 
 def _repo_root() -> Path:
-    from .lab import course_root
-
     return course_root()
 
 
@@ -146,8 +152,6 @@ def default_output(variant: str, root: Path | None = None) -> Path:
 
 def _check_variant(variant: str) -> None:
     if variant not in VARIANTS:
-        from .errors import ParameterError
-
         raise ParameterError(f"variant must be one of {VARIANTS}, got {variant!r}")
 
 
@@ -218,10 +222,6 @@ def prepare_notebook(nb, variant: str, digest: str = ""):
     >>> prepare_notebook(nb, "instructor").cells[1].metadata.tags
     ['exercise', 'hide-input']
     """
-    import copy
-
-    import nbformat
-
     _check_variant(variant)
     nb = copy.deepcopy(nb)
     if nb.get("nbformat_minor", 0) < 5:
@@ -271,8 +271,6 @@ def public_modules() -> list[str]:
     >>> "impedlib.errors" in public_modules()
     True
     """
-    import impedlib
-
     names = []
     for info in pkgutil.walk_packages(impedlib.__path__, prefix="impedlib.", onerror=lambda name: None):
         name = info.name
@@ -304,10 +302,7 @@ def find_lessons(source: Path) -> list[Path]:
     >>> find_lessons(Path("/nonexistent"))
     []
     """
-    source = Path(source)
-    if not source.is_dir():
-        return []
-    return sorted(p for p in source.glob("*.ipynb") if re.match(r"^\d+_", p.name))
+    return lesson_notebooks(source)
 
 
 def stage_book(variant: str, source: Path | None = None, staging: Path | None = None,
@@ -338,8 +333,6 @@ def stage_book(variant: str, source: Path | None = None, staging: Path | None = 
     BookError
         When the source folder holds no lesson notebook.
     """
-    import nbformat
-
     _check_variant(variant)
     root = _repo_root() if root is None else Path(root)
     book = book_dir(root)
@@ -449,7 +442,7 @@ def ensure_mathjax(cache: Path | None = None, *, npm: str | None = None) -> Path
 
 def _execute_one(path: str, timeout: int) -> tuple[str, str | None, float, str | None]:
     """Worker: execute one staged notebook in its folder; return (path, notebook json, seconds, error)."""
-    import nbformat
+    # jupyter-cache comes with the [book] extra only: imported here so the rest of the module needs none
     from jupyter_cache.executors.utils import single_nb_execution
 
     nb = nbformat.read(path, as_version=4)
@@ -479,7 +472,7 @@ def execute_into_cache(notebooks: Sequence[Path], cache_path: Path, *, timeout: 
     BookError
         When a notebook fails (a cell raised that is not tagged ``raises-exception``, or timed out).
     """
-    import nbformat
+    # jupyter-cache comes with the [book] extra only: imported here so the rest of the module needs none
     from jupyter_cache import get_cache
     from jupyter_cache.base import CacheBundleIn
 

@@ -35,7 +35,8 @@ import nbformat
 from nbformat.v4.nbbase import random_cell_id
 from nbformat.v4.rwbase import rejoin_lines
 
-from .errors import ImpedlibError
+from ..grading import _registry
+from .layout import BEGIN, END, RAISES_TAG, SOLUTION_ONLY_TAG, CourseError, course_root, solution_marker
 
 __all__ = [
     "CourseError",
@@ -53,20 +54,12 @@ __all__ = [
     "run",
 ]
 
-BEGIN = "### BEGIN SOLUTION"
-END = "### END SOLUTION"
 MARKDOWN_STUB = "*Your answer here.*"
-SOLUTION_ONLY_TAG = "solution-only"
-RAISES_TAG = "raises-exception"  # lecture exercise and check cells: expected to raise until solved
 _NOTEBOOK_RE = re.compile(r"^(\d{2})_[A-Za-z0-9][A-Za-z0-9_\-]*\.ipynb$")
 _EXERCISE_ID_RE = re.compile(r"^\d{2}\.\d+$")
 # execution bookkeeping that must not reach the student version
 _TRANSIENT_CELL_METADATA = ("execution", "ExecuteTime", "collapsed", "scrolled")
 _TRANSIENT_NB_METADATA = ("widgets",)
-
-
-class CourseError(ImpedlibError):
-    """A solution notebook cannot be turned into a lecture (the message names the notebook and cell)."""
 
 
 @dataclass
@@ -103,13 +96,7 @@ class BuildReport:
 # ----------------------------------------------------------------------------------------------------------
 
 
-def _marker(line: str) -> str | None:
-    text = line.strip()
-    if text.startswith(BEGIN):
-        return "begin"
-    if text.startswith(END):
-        return "end"
-    return None
+_marker = solution_marker
 
 
 def replace_solution_blocks(source: str, exercise_id: str | None, what: str = "", *, where: str = "",
@@ -238,8 +225,6 @@ def read_notebook(path: str | Path):
 
 def _spec_exercises(lesson: str):
     """The lesson's exercises from its spec module, or None if the lesson has no spec module."""
-    from .grading import _registry
-
     if lesson not in _registry.all_lessons():
         return None
     return {ex.id: ex for ex in _registry.lesson_exercises(lesson)}
@@ -398,8 +383,6 @@ def render_notebook(nb) -> str:
 
 
 def _course_dirs(solutions: str | Path | None, lectures: str | Path | None) -> tuple[Path, Path]:
-    from .lab import course_root
-
     root = None
     if solutions is None or lectures is None:
         root = course_root()
@@ -529,8 +512,6 @@ def exercise_summary() -> str:
     ## Lesson 02 (6 points)
     - 02.1 PD + gravity compensation torque (2 points): missing gravity term; sign of f_int
     """
-    from .grading import _registry
-
     out = []
     for lesson in _registry.all_lessons():
         exercises = _registry.lesson_exercises(lesson)
@@ -571,7 +552,7 @@ def run(args) -> int:
 
     Examples
     --------
-    >>> from impedlib.cli import main
+    >>> from impedlib.course.cli import main
     >>> main(["course", "check"])  # doctest: +SKIP
     lectures in step: 10 notebook(s)
     0
