@@ -24,6 +24,7 @@ from impedlib.controllers import (
     PDGravity,
     PointMassImpedance,
 )
+from impedlib.controllers._model import _Model
 from impedlib.dynamics import PlanarArm, PointMass, wrap_angle
 from impedlib.energy import lyapunov_check, pd_gravity_lyapunov, pd_gravity_lyapunov_rate, power_balance
 from impedlib.environments import Crank, ExternalForce, Spring, Wall
@@ -449,17 +450,15 @@ def test_controllers_use_their_own_model_and_are_cheap():
 
 
 def test_fast_model_terms_match_the_model():
-    from impedlib.controllers import _Ops
-
     rng = np.random.default_rng(3)
     for arm in (make_arm(), PlanarArm.uniform_rods(3, damping=0.2), PlanarArm.point_masses([1.0, 2.0, 0.5, 1.0],
                                                                                           [0.5, 0.4, 0.3, 0.2])):
-        ops = _Ops(arm)
+        ops = _Model(arm)
         q, qd, w = rng.normal(size=(3, arm.n))
         np.testing.assert_allclose(ops.C_times(q, qd, w), arm.coriolis_matrix(q, qd) @ w, atol=1e-12)
         np.testing.assert_allclose(ops.Jdot(q, qd), arm.jacobian_dot(q, qd), atol=1e-12)
         np.testing.assert_allclose(ops.inverse_dynamics(q, qd, w), arm.inverse_dynamics(q, qd, w), atol=1e-12)
-    ops = _Ops(PointMass(2.0, dim=3))
+    ops = _Model(PointMass(2.0, dim=3))
     np.testing.assert_allclose(ops.inverse_dynamics(np.ones(3), np.ones(3), [1.0, 2.0, 3.0]), [2.0, 4.0, 6.0])
 
 
@@ -531,3 +530,59 @@ def test_reassigned_targets_and_gravity_take_effect():
     # at rest (Jdot = 0, C = 0): tau = M J^-1 a_d
     expected = arm2.mass_matrix(q) @ np.linalg.solve(arm2.jacobian(q), [1.0, 0.0])
     np.testing.assert_allclose(ci(0.0, q, [0.0, 0.0], None), expected, rtol=1e-10)
+
+
+def _batch_cases():
+    arm = make_arm()
+    arm3 = PlanarArm.uniform_rods(3, damping=0.2)
+    mass = PointMass(2.0, dim=2)
+    moving = Sinusoid([0.2, -0.1], 0.7, offset=[0.3, 0.9])
+    return [
+        ("PD setpoint", PD(30.0, [3.0, 2.0], [0.4, -0.2], wrap=True), 2, 2),
+        ("PD moving", PD([[30.0, 5.0], [5.0, 20.0]], 2.0, moving), 2, 2),
+        ("PDGravity setpoint", PDGravity(arm, 40.0, 4.0, [0.5, 1.0]), 2, 2),
+        ("PDGravity moving", PDGravity(arm3, 40.0, 4.0, MinimumJerk([0.0, 0.0, 0.0], [1.0, 0.5, -0.5], 1.0)), 3, 2),
+        ("ComputedTorque", ComputedTorque(arm, 100.0, 20.0, moving), 2, 2),
+        ("PointMassImpedance", PointMassImpedance(mass, 100.0, 20.0, moving), 2, 2),
+        ("PointMassImpedance shaping", PointMassImpedance(mass, 100.0, 20.0, moving, inertia=[[0.5, 0.1], [0.1, 0.7]]),
+         2, 2),
+        ("JointImpedance", JointImpedance(arm, [30.0, 20.0], 5.0, moving), 2, 2),
+        ("JointImpedance shaping", JointImpedance(arm3, 30.0, 5.0, [0.2, 0.3, 0.1], inertia=0.4), 3, 2),
+        ("JointImpedance point mass", JointImpedance(mass, 30.0, 5.0, moving, inertia=0.5), 2, 2),
+    ]
+
+
+@pytest.mark.parametrize("case", range(len(_batch_cases())))
+def test_batch_call_equals_single_calls_row_by_row(case):
+    name, ctrl, n, d = _batch_cases()[case]
+    assert type(ctrl).supports_batch is True
+    rng = np.random.default_rng(case)
+    N = 7
+    q = rng.uniform(-3.0, 3.0, size=(N, n))
+    qd = rng.normal(size=(N, n))
+    f = rng.normal(size=(N, d))
+    for t in (0.35, rng.uniform(0.0, 2.0, size=N)):
+        batch = ctrl(t, q, qd, f)
+        assert batch.shape == (N, n), name
+        for k in range(N):
+            tk = t if np.ndim(t) == 0 else t[k]
+            single = ctrl(tk, q[k], qd[k], f[k])
+            # the batch uses the model's vectorised kernels, a single call its scalar ones: equal to round-off
+            np.testing.assert_allclose(batch[k], single, rtol=1e-12, atol=1e-12, err_msg=name)
+    np.testing.assert_allclose(ctrl(0.35, q, qd, None)[2], ctrl(0.35, q[2], qd[2], None), rtol=1e-12, atol=1e-12)
+
+
+def test_batch_protocol_flags_and_shape_errors():
+    arm = make_arm()
+    assert CartesianImpedance.supports_batch is False and Admittance.supports_batch is False
+    ci = CartesianImpedance(arm, 100.0, 10.0, [0.5, 0.5])
+    with pytest.raises(ShapeError, match="q must have shape"):
+        ci(0.0, np.zeros((3, 2)), np.zeros((3, 2)), None)        # no silent broadcasting where unsupported
+    pd = PDGravity(arm, 10.0, 1.0, [0.0, 0.0])
+    with pytest.raises(ShapeError, match="qd must have shape"):
+        pd(0.0, np.zeros((3, 2)), np.zeros((4, 2)), None)
+    with pytest.raises(ShapeError, match="t must be a scalar or have shape"):
+        PD(1.0, 1.0, [0.0, 0.0])(np.zeros(2), np.zeros((3, 2)), np.zeros((3, 2)))
+    with pytest.raises(ShapeError, match="f_int must have shape"):
+        JointImpedance(arm, 1.0, 1.0, [0.0, 0.0], inertia=1.0)(0.0, np.zeros((3, 2)), np.zeros((3, 2)),
+                                                               np.zeros((2, 2)))
