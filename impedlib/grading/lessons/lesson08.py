@@ -11,24 +11,31 @@ from __future__ import annotations
 
 import math
 
-from ..spec import Case, Compare, Exercise, Mistake, negated, scaled
+from ..compare import Compare, negated, scaled
+from ..model import Case, Exercise, Mistake
 
 __all__ = ["EXERCISES"]
 
 
-def _contact_cases(rng, n_random: int = 3) -> list[Case]:
-    fixed = [(200.0, 1e4, 0.01), (2e4, 1e4, 0.01), (1000.0, 5e4, 0.003)]
+def _contact_cases_fixed() -> list[Case]:
+    fixed = [(200.0, 1e4, 0.01), (2e4, 1e4, 0.01), (1000.0, 5e4, 0.003), (3e5, 2e4, 0.004)]
     cases = [Case(name=f"K = {K:g} N/m, k_w = {kw:g} N/m, offset = {off * 1e3:g} mm", args=(K, kw, off),
                   description="target inside the wall") for K, kw, off in fixed]
-    for i in range(n_random):
-        K = float(10 ** rng.uniform(2, 4.5))
-        kw = float(10 ** rng.uniform(3.5, 5.5))
-        off = float(rng.uniform(0.001, 0.03))
-        cases.append(Case(name=f"random #{i + 1}: K = {K:.4g} N/m, k_w = {kw:.4g} N/m, "
-                               f"offset = {off * 1e3:.3g} mm", args=(K, kw, off),
-                          description="seeded random, target inside the wall"))
     cases.append(Case(name="K = 500 N/m, k_w = 1e4 N/m, offset = -5 mm", args=(500.0, 1e4, -0.005),
                       description="target 5 mm in front of the wall: the robot never reaches it"))
+    return cases
+
+
+def _contact_cases_random(rng, n: int = 4) -> list[Case]:
+    cases = []
+    for i in range(n):
+        K = float(10 ** rng.uniform(2, 5.5))
+        kw = float(10 ** rng.uniform(3.5, 5.5))
+        # the last one in front of the wall: the one-sided branch is graded on fresh numbers too
+        off = float(rng.uniform(0.001, 0.03)) if i < n - 1 else -float(rng.uniform(0.001, 0.03))
+        cases.append(Case(name=f"random #{i + 1}: K = {K:.4g} N/m, k_w = {kw:.4g} N/m, "
+                               f"offset = {off * 1e3:.3g} mm", args=(K, kw, off),
+                          description="drawn at grading time"))
     return cases
 
 
@@ -61,21 +68,24 @@ EX1 = Exercise(
     points=2,
     answer_name="steady_contact_force",
     kind="function",
-    cases=_contact_cases,
+    cases=_contact_cases_fixed(),
+    random_cases=_contact_cases_random,
     reference=_steady_force,
     compare=Compare(rtol=1e-6, atol=1e-9, units="N"),
     mistakes=[
         Mistake(name="K*offset (wall taken as rigid)",
                 hint="The wall yields too: the robot stops at a penetration d > 0, so the controller spring is "
-                     "stretched by offset - d, not by the whole offset. Solve K (offset - d) = k_w d.",
+                     "stretched by less than the whole offset. Balance the two spring forces at the rest "
+                     "position.",
                 wrong=_w_K_offset),
         Mistake(name="k_w*offset (controller taken as rigid)",
                 hint="The robot does not reach its target: the controller spring K and the wall spring k_w "
                      "share the offset (section 2). Find where the two spring forces balance first.",
                 wrong=_w_kw_offset),
         Mistake(name="springs added in parallel",
-                hint="Between the target and the wall the two springs are in series (the same force passes "
-                     "through both): the stiffness is K k_w/(K + k_w), not K + k_w.",
+                hint="Adding K and k_w treats the two springs as if each took the whole offset. At rest one "
+                     "force passes through both springs: write the balance at the mass with the unknown "
+                     "penetration d and solve it.",
                 wrong=_w_parallel),
         Mistake(name="sign of f_int",
                 hint="f_int is the force of the wall ON the robot. The wall pushes the robot back out, along "
@@ -92,137 +102,209 @@ EX1 = Exercise(
                      "stops at its target without touching the wall: f_int = 0.",
                 wrong=_w_no_contact_check),
     ],
-    hint="At rest: K (x - x_d) = f_int = -k_w d with d = x - x_w and x_d = x_w + offset.",
-)
-
-
-# --------------------------------------------------------------------------------------------- 08.3
-def _critical_damping(m, K, k_w):
-    return 2.0 * math.sqrt(m * (K + k_w))
-
-
-def _damping_cases(rng) -> list[Case]:
-    fixed = [(2.0, 200.0, 1e4), (2.0, 2e4, 1e4), (0.5, 1000.0, 5e4)]
-    cases = [Case(name=f"m = {m:g} kg, K = {K:g} N/m, k_w = {kw:g} N/m", args=(m, K, kw),
-                  description="fixed parameters") for m, K, kw in fixed]
-    for i in range(3):
-        m = float(rng.uniform(0.5, 10.0))
-        K = float(10 ** rng.uniform(2, 4.5))
-        kw = float(10 ** rng.uniform(3.5, 5.5))
-        cases.append(Case(name=f"random #{i + 1}: m = {m:.3g} kg, K = {K:.4g} N/m, k_w = {kw:.4g} N/m",
-                          args=(m, K, kw), description="seeded random parameters"))
-    return cases
-
-
-def _w_forget_kw(m, K, k_w):
-    return 2.0 * math.sqrt(m * K)
-
-
-def _w_series(m, K, k_w):
-    return 2.0 * math.sqrt(m * K * k_w / (K + k_w))
-
-
-def _w_no_two(m, K, k_w):
-    return math.sqrt(m * (K + k_w))
-
-
-def _w_hz(m, K, k_w):
-    return 2.0 * m * math.sqrt((K + k_w) / m) / (2.0 * math.pi)
-
-
-def _w_no_mass(m, K, k_w):
-    return 2.0 * math.sqrt(K + k_w)
-
-
-EX2 = Exercise(
-    id="08.3",
-    title="Critical damping of the robot in contact",
-    points=2,
-    answer_name="contact_critical_damping",
-    kind="function",
-    cases=_damping_cases,
-    reference=_critical_damping,
-    compare=Compare(rtol=1e-6, atol=1e-9, units="N s/m"),
-    mistakes=[
-        Mistake(name="forgetting k_w",
-                hint="In contact the wall's spring acts on the mass too (section 5): the free-space value "
-                     "2 sqrt(m K) ignores it.",
-                wrong=_w_forget_kw),
-        Mistake(name="series stiffness used",
-                hint="K k_w/(K + k_w) sets the static force through the chain target-robot-wall, but the "
-                     "mass itself sits between the two springs: both pull on it, so its stiffness is "
-                     "K + k_w.",
-                wrong=_w_series),
-        Mistake(name="missing factor 2",
-                hint="Critical damping means zeta = B/(2 sqrt(m k)) = 1, i.e. B = 2 sqrt(m k).",
-                wrong=_w_no_two),
-        Mistake(name="Hz for rad/s",
-                hint="B = 2 zeta m omega_n with omega_n = sqrt((K + k_w)/m) in rad/s; do not divide by "
-                     "2 pi.",
-                wrong=_w_hz),
-        Mistake(name="mass left out",
-                hint="B = 2 sqrt(m k): the mass enters (N s/m = sqrt(kg x N/m)).",
-                wrong=_w_no_mass),
-    ],
-    hint="Write the contact dynamics m x'' + B x' + (K + k_w) x = const and set zeta = 1.",
+    hint="At rest the forces on the mass balance: write the controller's force and the wall's force in "
+         "terms of the unknown rest position, solve for it, then mind the sign of f_int and the one-sided "
+         "wall.",
 )
 
 
 # --------------------------------------------------------------------------------------------- 08.2
-def _penetration(K, k_w, offset):
-    if offset <= 0:
-        return 0.0
-    return K * offset / (K + k_w)
+def _gentle_cases_fixed() -> list[Case]:
+    fixed = [(1e4, 0.01, 20.0, "a 20 N limit: a finite stiffness"),
+             (1e4, 0.01, 66.0, "close to k_w offset = 100 N: the stiffness may be large"),
+             (5e4, 0.003, 10.0, "a stiffer wall, a smaller offset"),
+             (1e4, 0.01, 150.0, "k_w offset = 100 N is below the limit: no stiffness is too stiff"),
+             (1e4, -0.005, 5.0, "target 5 mm in front of the wall: no contact at all")]
+    return [Case(name=f"k_w = {kw:g} N/m, offset = {off * 1e3:g} mm, f_max = {f:g} N", args=(kw, off, f),
+                 description=d) for kw, off, f, d in fixed]
 
 
-def _w_pen_offset(K, k_w, offset):
-    return max(offset, 0.0)
+def _gentle_cases_random(rng, n: int = 4) -> list[Case]:
+    cases = []
+    for i in range(n):
+        kw = float(10 ** rng.uniform(3.5, 5.5))
+        off = float(rng.uniform(0.001, 0.03))
+        # mostly finite answers (f_max below k_w offset), one above it: the "any K" branch
+        frac = float(rng.uniform(0.05, 0.95)) if i < n - 1 else float(rng.uniform(1.05, 3.0))
+        f = frac * kw * off
+        cases.append(Case(name=f"random #{i + 1}: k_w = {kw:.4g} N/m, offset = {off * 1e3:.3g} mm, "
+                               f"f_max = {f:.4g} N", args=(kw, off, f),
+                          description="drawn at grading time"))
+    return cases
 
 
-def _w_pen_over_kw(K, k_w, offset):
-    return K * offset / k_w if offset > 0 else 0.0
+def _gentle_stiffness(k_w, offset, f_max):
+    if k_w * offset <= f_max:
+        return math.inf
+    return f_max * k_w / (k_w * offset - f_max)
 
 
-def _w_pen_swapped(K, k_w, offset):
-    return k_w * offset / (K + k_w) if offset > 0 else 0.0
+def _w_gentle_rigid(k_w, offset, f_max):
+    return f_max / offset if offset > 0 else math.inf
 
 
-def _w_pen_no_contact(K, k_w, offset):
-    return K * offset / (K + k_w)
+def _w_gentle_no_inf(k_w, offset, f_max):
+    return f_max * k_w / (k_w * offset - f_max)
+
+
+def _w_gentle_parallel(k_w, offset, f_max):
+    return f_max / offset - k_w if offset > 0 else math.inf
+
+
+def _w_gentle_penetration(k_w, offset, f_max):
+    # the force limit put on the controller spring stretched by the whole offset minus the wall's share
+    if k_w * offset <= f_max:
+        return math.inf
+    return f_max / (offset - f_max / k_w) - k_w
+
+
+def _w_gentle_none(k_w, offset, f_max):
+    return None if k_w * offset <= f_max else _gentle_stiffness(k_w, offset, f_max)
+
+
+EX2 = Exercise(
+    id="08.2",
+    title="Stiffest controller that keeps the contact force below a limit",
+    points=2,
+    answer_name="stiffest_gentle_controller",
+    kind="function",
+    cases=_gentle_cases_fixed(),
+    random_cases=_gentle_cases_random,
+    reference=_gentle_stiffness,
+    compare=Compare(rtol=1e-6, atol=1e-9, units="N/m"),
+    mistakes=[
+        Mistake(name="wall taken as rigid",
+                hint="You bounded K times the whole offset. The wall yields, so the robot sinks in and its "
+                     "spring is stretched by less than the offset: a stiffer K than that still meets the "
+                     "limit. Start from the steady force of 08.1 and solve it for K.",
+                wrong=_w_gentle_rigid),
+        Mistake(name="'any K' branch missing",
+                hint="When the wall alone, pushed in by the whole offset, presses with at most f_max, even an "
+                     "infinitely stiff controller meets the limit; your formula returns a negative or "
+                     "meaningless K there. Return math.inf in that branch (and when there is no contact).",
+                wrong=_w_gentle_no_inf),
+        Mistake(name="returned None in the 'any K' branch",
+                hint="Your function returns None when every stiffness meets the limit (k_w offset <= f_max, "
+                     "or the target in front of the wall): return math.inf there, as the exercise says.",
+                wrong=_w_gentle_none),
+        Mistake(name="springs added in parallel",
+                hint="Adding K and k_w treats the two springs as if each took the whole offset. At rest the "
+                     "same force passes through both springs (section 2): solve the series force for K.",
+                wrong=_w_gentle_parallel),
+        Mistake(name="wall share subtracted twice",
+                hint="Check your answer by putting it back into the steady force of section 2: it should "
+                     "give exactly f_max. Solve that equation for K in one step of algebra.",
+                wrong=_w_gentle_penetration),
+    ],
+    hint="Write the steady force of section 2 as a function of K, set it equal to f_max and solve for K. "
+         "Decide first when no finite K is needed.",
+)
+
+
+# --------------------------------------------------------------------------------------------- 08.3
+def _damping_cases_fixed() -> list[Case]:
+    fixed = [(2.0, 200.0, 1e4, 0.0, "the lesson's wall: no wall damping"),
+             (2.0, 200.0, 1e4, 50.0, "a wall with some damping"),
+             (0.5, 1000.0, 5e4, 100.0, "a lighter robot, a stiffer wall"),
+             (2.0, 200.0, 1e4, 400.0, "the wall alone damps more than critically")]
+    return [Case(name=f"m = {m:g} kg, K = {K:g} N/m, k_w = {kw:g} N/m, b_w = {bw:g} N s/m",
+                 args=(m, K, kw, bw), description=d) for m, K, kw, bw, d in fixed]
+
+
+def _damping_cases_random(rng, n: int = 3) -> list[Case]:
+    cases = []
+    for i in range(n):
+        m = float(rng.uniform(0.5, 10.0))
+        K = float(10 ** rng.uniform(2, 4.5))
+        kw = float(10 ** rng.uniform(3.5, 5.5))
+        bw = float(rng.uniform(0.05, 0.8) * 2.0 * math.sqrt(m * (K + kw)))
+        cases.append(Case(name=f"random #{i + 1}: m = {m:.3g} kg, K = {K:.4g} N/m, k_w = {kw:.4g} N/m, "
+                               f"b_w = {bw:.4g} N s/m", args=(m, K, kw, bw),
+                          description="drawn at grading time"))
+    return cases
+
+
+def _critical_damping(m, K, k_w, b_w):
+    return max(0.0, 2.0 * math.sqrt(m * (K + k_w)) - b_w)
+
+
+def _w_forget_kw(m, K, k_w, b_w):
+    return max(0.0, 2.0 * math.sqrt(m * K) - b_w)
+
+
+def _w_series(m, K, k_w, b_w):
+    return max(0.0, 2.0 * math.sqrt(m * K * k_w / (K + k_w)) - b_w)
+
+
+def _w_no_two(m, K, k_w, b_w):
+    return max(0.0, math.sqrt(m * (K + k_w)) - b_w)
+
+
+def _w_hz(m, K, k_w, b_w):
+    return max(0.0, 2.0 * m * math.sqrt((K + k_w) / m) / (2.0 * math.pi) - b_w)
+
+
+def _w_no_mass(m, K, k_w, b_w):
+    return max(0.0, 2.0 * math.sqrt(K + k_w) - b_w)
+
+
+def _w_ignore_bw(m, K, k_w, b_w):
+    return 2.0 * math.sqrt(m * (K + k_w))
+
+
+def _w_add_bw(m, K, k_w, b_w):
+    return 2.0 * math.sqrt(m * (K + k_w)) + b_w
+
+
+def _w_no_clamp(m, K, k_w, b_w):
+    return 2.0 * math.sqrt(m * (K + k_w)) - b_w
 
 
 EX3 = Exercise(
-    id="08.2",
-    title="Steady penetration into the wall",
-    points=1,
-    answer_name="steady_penetration",
+    id="08.3",
+    title="Critical damping of the robot in contact with a damped wall",
+    points=2,
+    answer_name="contact_critical_damping",
     kind="function",
-    cases=lambda rng: _contact_cases(rng, n_random=2),
-    reference=_penetration,
-    compare=Compare(rtol=1e-6, atol=1e-12, units="m"),
+    cases=_damping_cases_fixed(),
+    random_cases=_damping_cases_random,
+    reference=_critical_damping,
+    compare=Compare(rtol=1e-6, atol=1e-9, units="N s/m"),
     mistakes=[
-        Mistake(name="robot reaches its target",
-                hint="The robot does not get all the way to x_d: it stops where the two spring forces "
-                     "balance, K (offset - d) = k_w d.",
-                wrong=_w_pen_offset),
-        Mistake(name="K*offset/k_w (wall force from the full offset)",
-                hint="K offset is the force only if the robot stays at the surface; as it sinks in, the "
-                     "controller spring relaxes. Solve K (offset - d) = k_w d for d.",
-                wrong=_w_pen_over_kw),
-        Mistake(name="K and k_w swapped",
-                hint="The stiffer spring deforms less: with a stiff wall the penetration must be small. "
-                     "Check which stiffness belongs to which side of K (offset - d) = k_w d.",
-                wrong=_w_pen_swapped),
-        Mistake(name="penetration in mm",
-                hint="Return the penetration in metres.",
-                predicate=scaled(1e3)),
-        Mistake(name="one-sided contact ignored",
-                hint="With the target in front of the wall (offset <= 0) the robot never touches it: the "
-                     "penetration is 0, not negative.",
-                wrong=_w_pen_no_contact),
+        Mistake(name="forgetting k_w",
+                hint="You used the free-space stiffness. In contact the wall's spring acts on the mass too: "
+                     "write the equation of motion of the mass in contact and read its stiffness off it.",
+                wrong=_w_forget_kw),
+        Mistake(name="series stiffness used",
+                hint="The series stiffness sets the static force through the chain target-robot-wall, but "
+                     "the mass itself sits between the two springs and both push on it when it moves. Write "
+                     "its equation of motion in contact.",
+                wrong=_w_series),
+        Mistake(name="missing factor 2",
+                hint="Check your definition of the damping ratio against a mass-spring-damper's "
+                     "characteristic polynomial: critical damping is a double real root.",
+                wrong=_w_no_two),
+        Mistake(name="Hz for rad/s",
+                hint="The natural frequency in the damping ratio is in rad/s; do not divide by 2 pi.",
+                wrong=_w_hz),
+        Mistake(name="mass left out",
+                hint="Check the units: a damping in N s/m needs the mass (N s/m = sqrt(kg x N/m)).",
+                wrong=_w_no_mass),
+        Mistake(name="wall damping ignored",
+                hint="The wall's damper b_w acts on the same velocity as the controller's B while in "
+                     "contact: the two dampers work together. Only the total has to be critical.",
+                wrong=_w_ignore_bw),
+        Mistake(name="wall damping added",
+                hint="The wall's damper already supplies part of the damping the contact needs; the "
+                     "controller only has to add what is missing.",
+                wrong=_w_add_bw),
+        Mistake(name="negative damping returned",
+                hint="When the wall alone damps at least critically, a negative B would make the controller "
+                     "an active element that feeds energy in. Return 0.0 there, as the exercise says.",
+                wrong=_w_no_clamp),
     ],
-    hint="At rest the controller spring, stretched by offset - d, balances the wall spring, "
-         "compressed by d (section 2); and the wall is one-sided.",
+    hint="Write the equation of motion of the mass while it is in contact (both springs, both dampers), "
+         "then choose B so that its characteristic polynomial has a double root.",
 )
 
 EXERCISES = [EX1, EX2, EX3]
