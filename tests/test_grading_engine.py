@@ -1,4 +1,4 @@
-"""The grading engine (impedlib.grading.spec) on a test-only lesson 99, registered by a fixture."""
+"""The grading engine (impedlib.grading: compare, model, registry, engine) on a test-only lesson 99."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ from impedlib.grading import (
     transposed,
     unregister_lesson,
 )
-from impedlib.grading.spec import format_pair, format_value
+from impedlib.grading.compare import format_pair, format_value
 
 # --------------------------------------------------------------------------------------------------------
 # the test-only lesson
@@ -144,7 +144,7 @@ def test_failure_on_a_later_case_reports_that_case(lesson99):
     assert "case 'x = [0.2, -0.1] m, k = 10 N/m': a 2-D spring" in res.feedback
     assert "expected: [-2.0  1.0] N" in res.feedback
     assert "expected shape (2,), got ()" in res.feedback
-    assert [c["status"] for c in res.cases] == ["passed", "failed"]
+    assert [c.status for c in res.cases] == ["passed", "failed"]
 
 
 def test_wrong_mistake_hint(lesson99):
@@ -517,7 +517,7 @@ def test_explained_case_is_reported_before_an_earlier_error(lesson99):
     res = judge("99.1", collect("99.1", answer))
     assert res.status == "failed" and res.mistake == "no stiffness"
     assert "case 'x = [0.2, -0.1] m, k = 10 N/m'" in res.feedback
-    assert [c["status"] for c in res.cases] == ["error", "failed"]
+    assert [c.status for c in res.cases] == ["error", "failed"]
     # without an explanation, the first bad case (the error) is reported
     res = judge("99.1", collect("99.1", lambda x, k: 1 / 0 if np.ndim(x) == 0 else np.asarray(x) * 7))
     assert res.status == "error" and "ZeroDivisionError" in res.feedback

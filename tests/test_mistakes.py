@@ -9,15 +9,15 @@ from __future__ import annotations
 
 import pytest
 
-from impedlib.grading import _registry, collect, encode, judge
-from impedlib.grading.spec import _expected_output
+from impedlib.grading import collect, encode, judge, registry
+from impedlib.grading.engine import _expected_output
 
 
 def _real_exercises():
     params = []
-    for lesson in _registry.all_lessons():
+    for lesson in registry.all_lessons():
         try:
-            exercises = _registry.lesson_exercises(lesson)
+            exercises = registry.lesson_exercises(lesson)
         except Exception as exc:  # noqa: BLE001 - a broken lesson module shows up as a failing test
             params.append(pytest.param(lesson, None, exc, id=f"lesson{lesson}-import"))
             continue

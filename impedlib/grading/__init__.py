@@ -3,12 +3,17 @@
 In a lesson notebook::
 
     from impedlib.grading import check
-    check("02.1", pd_gravity_torque)   # prints "02.1 passed: 2/2 points (...)" or raises AssertionError
+    check("02.1", pd_gravity_torque)   # prints "02.1 passed: 2/2 points (...)" or raises CheckFailed
 
+The package is layered without cycles: :mod:`.compare` (comparison, formatting, answer coercion) <-
+:mod:`.model` (Case, Mistake, Exercise, CaseOutcome, Result) <- :mod:`.registry` (lesson discovery,
+``get_exercise``) <- :mod:`.engine` (``collect``, ``judge``, ``check``). The collector that runs in a
+grading kernel (:mod:`._collect`) and the ``extract`` functions (:mod:`.extractors`) import no spec.
 ``collect(id, answer)`` runs the answer on the exercise's cases in the student's kernel and returns
 JSON-able outputs; ``judge(id, collected)`` compares them with the reference in a trusted process and
 returns a :class:`Result`; ``check`` is both at once. Specs live in ``impedlib.grading.lessons.lessonNN``
-(``EXERCISES``); see ``docs/grading_api.md``.
+(``EXERCISES``); see ``docs/grading_api.md``. Importing this package needs no lesson spec, so it works in a
+grading kernel whose ``lessons/`` folder is masked.
 
 Examples
 --------
@@ -21,31 +26,30 @@ Examples
 
 from __future__ import annotations
 
+from . import registry
+from . import registry as _registry  # noqa: F401 - the old private path, still imported by the course tooling
 from ._encode import decode, encode
-from ._registry import (
+from .compare import (
+    Compare,
+    SpecError,
+    as_pair,
+    as_scalar,
+    as_vector,
+    format_pair,
+    format_value,
+    negated,
+    scaled,
+    transposed,
+)
+from .engine import CheckFailed, check, collect, judge
+from .model import Case, CaseOutcome, Exercise, Mistake, Result
+from .registry import (
     UnknownExerciseError,
     all_lessons,
     get_exercise,
     lesson_exercises,
     register_lesson,
     unregister_lesson,
-)
-from .spec import (
-    Case,
-    Compare,
-    Exercise,
-    Mistake,
-    Result,
-    SpecError,
-    as_pair,
-    as_scalar,
-    as_vector,
-    check,
-    collect,
-    judge,
-    negated,
-    scaled,
-    transposed,
 )
 
 __all__ = [
@@ -58,18 +62,23 @@ __all__ = [
     "register_lesson",
     "unregister_lesson",
     "Result",
+    "CaseOutcome",
     "Exercise",
     "Case",
     "Mistake",
     "Compare",
     "SpecError",
     "UnknownExerciseError",
+    "CheckFailed",
     "scaled",
     "negated",
     "transposed",
     "as_scalar",
     "as_vector",
     "as_pair",
+    "format_value",
+    "format_pair",
     "encode",
     "decode",
+    "registry",
 ]

@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..spec import Case, Compare, Exercise, Mistake, scaled
+from ..compare import Compare, scaled
+from ..model import Case, Exercise, Mistake
 from ._common import wrap as _wrap
 
 __all__ = ["EXERCISES"]

@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..spec import Case, Compare, Exercise, Mistake, scaled
+from ..compare import Compare, scaled
+from ..model import Case, Exercise, Mistake
 
 __all__ = ["EXERCISES"]
 

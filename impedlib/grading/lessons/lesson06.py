@@ -14,7 +14,8 @@ import math
 
 import numpy as np
 
-from ..spec import Case, Compare, Exercise, Mistake
+from ..compare import Compare
+from ..model import Case, Exercise, Mistake
 
 __all__ = ["EXERCISES"]
 

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..spec import Case, Compare, Exercise, Mistake
+from ..compare import Compare
+from ..model import Case, Exercise, Mistake
 
 __all__ = ["EXERCISES"]
 

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..spec import Case, Compare, Exercise, Mistake, negated
+from ..compare import Compare, negated
+from ..model import Case, Exercise, Mistake
 
 __all__ = ["EXERCISES"]
 

@@ -12,7 +12,8 @@ import itertools
 
 import numpy as np
 
-from ..spec import Case, Compare, Exercise, Mistake, scaled
+from ..compare import Compare, scaled
+from ..model import Case, Exercise, Mistake
 
 __all__ = ["EXERCISES"]
 

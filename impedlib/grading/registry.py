@@ -2,16 +2,23 @@
 
 Tests and add-on material can register extra lessons with :func:`register_lesson` (and remove them with
 :func:`unregister_lesson`); a registered lesson shadows a module of the same number.
+
+In a grading kernel (environment variable :data:`GRADING_KERNEL_ENV` set by the grader, and the lesson
+folder masked by the sandbox) no lesson spec is loaded: :func:`get_exercise` raises
+:class:`UnknownExerciseError` saying so, and :func:`impedlib.grading.check` prints one line instead of
+checking. The environment variable alone is a courtesy, not a wall; the sandbox's mask is the wall.
 """
 
 from __future__ import annotations
 
 import importlib
+import os
 import re
 from pathlib import Path
 
 from ..errors import ImpedlibError
-from .spec import Exercise, SpecError
+from .compare import SpecError
+from .model import Exercise
 
 __all__ = [
     "UnknownExerciseError",
@@ -21,9 +28,13 @@ __all__ = [
     "register_lesson",
     "unregister_lesson",
     "LESSONS_PACKAGE",
+    "GRADING_KERNEL_ENV",
+    "in_grading_kernel",
 ]
 
 LESSONS_PACKAGE = "impedlib.grading.lessons"
+#: set (to "1") in the environment of every grading kernel
+GRADING_KERNEL_ENV = "IMPEDLIB_GRADING_KERNEL"
 _LESSON_RE = re.compile(r"^\d{2}$")
 _MODULE_RE = re.compile(r"^lesson(\d{2})\.py$")
 
@@ -69,7 +80,20 @@ def _index(lesson: str, exercises) -> dict[str, Exercise]:
     return table
 
 
+def in_grading_kernel() -> bool:
+    """True inside a grading kernel (the grader sets :data:`GRADING_KERNEL_ENV`).
+
+    Examples
+    --------
+    >>> in_grading_kernel()
+    False
+    """
+    return os.environ.get(GRADING_KERNEL_ENV, "") not in ("", "0")
+
+
 def _load(lesson: str) -> dict[str, Exercise]:
+    if in_grading_kernel():
+        raise UnknownExerciseError("the exercise specs are not available while grading")
     if lesson in _registered:
         return _index(lesson, _registered[lesson])
     if lesson in _cache:
