@@ -35,8 +35,29 @@ import nbformat
 from nbformat.v4.nbbase import random_cell_id
 from nbformat.v4.rwbase import rejoin_lines
 
-from ..grading import _registry
-from .layout import BEGIN, END, RAISES_TAG, SOLUTION_ONLY_TAG, CourseError, course_root, solution_marker
+from .. import grading
+from .layout import (
+    BEGIN,
+    CHECK_TAG,
+    END,
+    EXERCISE_ID_RE,
+    EXERCISE_TAG,
+    LECTURES,
+    RAISES_TAG,
+    SOLUTION_ONLY_TAG,
+    SOLUTIONS,
+    CourseError,
+    cell_exercise,
+    cell_tags,
+    course_root,
+    has_solution_block,
+    is_check_cell,
+    is_exercise_cell,
+    lesson_of_name,
+    notebook_files,
+    notebook_lesson,
+    solution_marker,
+)
 
 __all__ = [
     "CourseError",
@@ -55,11 +76,15 @@ __all__ = [
 ]
 
 MARKDOWN_STUB = "*Your answer here.*"
-_NOTEBOOK_RE = re.compile(r"^(\d{2})_[A-Za-z0-9][A-Za-z0-9_\-]*\.ipynb$")
-_EXERCISE_ID_RE = re.compile(r"^\d{2}\.\d+$")
 # execution bookkeeping that must not reach the student version
-_TRANSIENT_CELL_METADATA = ("execution", "ExecuteTime", "collapsed", "scrolled")
-_TRANSIENT_NB_METADATA = ("widgets",)
+TRANSIENT_CELL_METADATA = ("execution", "ExecuteTime", "collapsed", "scrolled")
+TRANSIENT_NB_METADATA = ("widgets",)
+# the kernel JupyterLab starts for a Python notebook, as ipykernel names it (a lecture that names it is not
+# marked "unsaved" when it opens); language_info without a version (that is the student's Python's)
+KERNELSPEC = {"display_name": "Python 3 (ipykernel)", "language": "python", "name": "python3"}
+LANGUAGE_INFO = {"codemirror_mode": {"name": "ipython", "version": 3}, "file_extension": ".py",
+                 "mimetype": "text/x-python", "name": "python", "nbconvert_exporter": "python",
+                 "pygments_lexer": "ipython3"}
 
 
 @dataclass
@@ -96,7 +121,7 @@ class BuildReport:
 # ----------------------------------------------------------------------------------------------------------
 
 
-_marker = solution_marker
+
 
 
 def replace_solution_blocks(source: str, exercise_id: str | None, what: str = "", *, where: str = "",
@@ -131,7 +156,7 @@ def replace_solution_blocks(source: str, exercise_id: str | None, what: str = ""
     begin_line: int | None = None
     found = False
     for number, line in enumerate(lines, start=1):
-        kind = _marker(line)
+        kind = solution_marker(line)
         if kind == "begin":
             if begin_line is not None:
                 raise CourseError(f"{where}: nested '{BEGIN}' at line {number} (the block opened at line "
@@ -174,19 +199,22 @@ def _cell_where(name: str, index: int, cell) -> str:
     return f"{name} cell {cell.get('id', '<no id>')!r} (index {index})"
 
 
-def _cell_exercise(cell) -> str | None:
-    meta = cell.get("metadata", {}).get("impedlib", {})
-    value = meta.get("exercise") if isinstance(meta, dict) else None
-    return value if isinstance(value, str) else None
-
-
-def _tags(cell) -> list:
-    tags = cell.get("metadata", {}).get("tags", [])
-    return list(tags) if isinstance(tags, list) else []
-
-
 def read_notebook(path: str | Path):
     """Read and validate a notebook; every cell must carry an id (CourseError naming the cell if not).
+
+    Parameters
+    ----------
+    path : path
+        The ``.ipynb`` file.
+
+    Returns
+    -------
+    nbformat.NotebookNode
+
+    Raises
+    ------
+    CourseError
+        Unreadable, not nbformat 4.5+, invalid, a cell without an id, or duplicate ids.
 
     Examples
     --------
@@ -225,16 +253,269 @@ def read_notebook(path: str | Path):
 
 def _spec_exercises(lesson: str):
     """The lesson's exercises from its spec module, or None if the lesson has no spec module."""
-    if lesson not in _registry.all_lessons():
+    if lesson not in grading.all_lessons():
         return None
-    return {ex.id: ex for ex in _registry.lesson_exercises(lesson)}
+    return {ex.id: ex for ex in grading.lesson_exercises(lesson)}
 
 
-def student_notebook(nb, name: str, *, specs: dict | None = None):
+# ----------------------------------------------------------------------------------------------------------
+# the structure check: everything a lecture relies on, checked before any cell is changed
+# ----------------------------------------------------------------------------------------------------------
+
+_CHECK_CALL = r"""check\(\s*(['"]){id}\1\s*,\s*([A-Za-z_]\w*)"""
+
+
+@dataclass
+class Lesson:
+    """What the structure check learnt about a solution notebook; the transforms read it.
+
+    Attributes
+    ----------
+    name : str
+        The file name (``NN_name.ipynb``).
+    lesson : str
+        The lesson number ``"NN"``.
+    specs : dict or None
+        ``{exercise id: Exercise}`` of the lesson's spec module (None: the lesson has none).
+    titles : dict
+        ``{exercise id: what the student writes}``, shown in the ``NotImplementedError`` stub.
+    """
+
+    name: str
+    lesson: str
+    specs: dict | None
+    titles: dict = field(default_factory=dict)
+
+
+def _check_exercise_cell(cell, where: str, ex_id: str, seen: list, lesson: Lesson) -> None:
+    if cell.cell_type != "code":
+        raise CourseError(f"{where}: an exercise cell must be a code cell")
+    if ex_id in seen:
+        raise CourseError(f"{where}: exercise {ex_id} appears twice")
+    specs = lesson.specs
+    if specs is not None and ex_id not in specs:
+        raise CourseError(f"{where}: exercise {ex_id} is not in the spec module of lesson {lesson.lesson} "
+                          f"(it has {', '.join(sorted(specs)) or 'none'})")
+    if seen and int(ex_id.split(".")[1]) < int(seen[-1].split(".")[1]):
+        raise CourseError(f"{where}: exercise {ex_id} comes after {seen[-1]}: number the exercises in "
+                          "the order a student meets them")
+    replace_solution_blocks(cell.source, ex_id, where=where)  # unbalanced or nested markers raise here
+    if not has_solution_block(cell.source):
+        raise CourseError(f"{where}: exercise {ex_id} has no '{BEGIN}' block (the student version "
+                          f"would hold the solution)")
+
+
+def _check_check_cell(cell, where: str, ex_id: str, previous, lesson: Lesson) -> str:
+    """Check a check cell; return the answer name its ``check(...)`` call passes."""
+    if cell.cell_type != "code":
+        raise CourseError(f"{where}: a check cell must be a code cell")
+    if previous is None or cell_exercise(previous) != ex_id or not is_exercise_cell(previous):
+        raise CourseError(f"{where}: check cell for {ex_id} does not follow its exercise cell")
+    call = re.search(_CHECK_CALL.format(id=re.escape(ex_id)), cell.source)
+    if call is None:
+        raise CourseError(f"{where}: the check cell must call check({ex_id!r}, <answer>)")
+    specs = lesson.specs
+    if specs is not None and call.group(2) != specs[ex_id].answer_name:
+        raise CourseError(f"{where}: check({ex_id!r}, {call.group(2)}) but the spec's answer_name is "
+                          f"{specs[ex_id].answer_name!r}")
+    if any(solution_marker(line) for line in cell.source.splitlines()):
+        raise CourseError(f"{where}: a check cell must not hold a solution block")
+    return call.group(2)
+
+
+def _check_cell_marks(cell, where: str, lesson: str) -> tuple[bool, bool, str | None]:
+    """The cell's (is exercise, is check, exercise id), after checking tags and metadata agree."""
+    tags = cell_tags(cell)
+    ex_id = cell_exercise(cell)
+    is_exercise, is_check = EXERCISE_TAG in tags, CHECK_TAG in tags
+    if is_exercise and is_check:
+        raise CourseError(f"{where}: a cell cannot be tagged both 'exercise' and 'check'")
+    if (is_exercise or is_check) and ex_id is None:
+        raise CourseError(f"{where}: tagged {'exercise' if is_exercise else 'check'} but has no "
+                          f"metadata.impedlib.exercise")
+    if ex_id is not None:
+        if not EXERCISE_ID_RE.match(ex_id) or ex_id.split(".")[0] != lesson:
+            raise CourseError(f"{where}: exercise id {ex_id!r} must look like '{lesson}.k' (lesson {lesson})")
+        if not (is_exercise or is_check):
+            raise CourseError(f"{where}: has metadata.impedlib.exercise {ex_id!r} but neither the tag "
+                              f"'exercise' nor 'check'")
+    if SOLUTION_ONLY_TAG in tags and (is_exercise or is_check):
+        raise CourseError(f"{where}: an exercise or check cell cannot be tagged {SOLUTION_ONLY_TAG!r}")
+    if cell.cell_type not in ("code", "markdown") and any(solution_marker(x) for x in cell.source.splitlines()):
+        raise CourseError(f"{where}: solution blocks belong in code or markdown cells")
+    return is_exercise, is_check, ex_id
+
+
+def check_structure(nb, name: str, *, specs: dict | None = None) -> Lesson:
+    """Check a solution notebook's structure; raise :class:`CourseError` naming the notebook and cell.
+
+    The file is ``NN_short_name.ipynb`` and ``metadata.impedlib.lesson`` is ``NN``; every exercise cell
+    (tag ``exercise``, id ``NN.k`` in ``metadata.impedlib.exercise``, in increasing k) holds a solution
+    block and is followed directly by its check cell, which calls ``check("NN.k", <answer>)``; with a spec
+    module, the notebook and the module have the same exercises and answer names.
+
+    Parameters
+    ----------
+    nb : nbformat.NotebookNode
+        The solution notebook (from :func:`read_notebook`).
+    name : str
+        Its file name.
+    specs : dict, optional
+        ``{exercise id: Exercise}``; looked up in the registry when omitted (no spec module: skipped).
+
+    Returns
+    -------
+    Lesson
+
+    Examples
+    --------
+    >>> from nbformat.v4 import new_notebook
+    >>> check_structure(new_notebook(metadata={"impedlib": {"lesson": "97"}}), "97_demo.ipynb").lesson
+    '97'
+    """
+    lesson_id = lesson_of_name(name)
+    if lesson_id is None:
+        raise CourseError(f"{name}: solution notebooks are named NN_short_name.ipynb")
+    got = notebook_lesson(nb)
+    if got != lesson_id:
+        raise CourseError(f"{name}: metadata.impedlib.lesson must be {lesson_id!r} (the file's number), "
+                          f"got {got!r}")
+    if specs is None:
+        try:
+            specs = _spec_exercises(lesson_id)
+        except Exception as exc:  # noqa: BLE001 - a broken spec module is reported with the notebook
+            raise CourseError(f"{name}: the spec module of lesson {lesson_id} cannot be loaded: "
+                              f"{type(exc).__name__}: {exc}") from exc
+    lesson = Lesson(name, lesson_id, specs)
+    seen: list[str] = []
+    pending: tuple[str, str] | None = None  # (exercise id, where) of an exercise cell awaiting its check
+    previous = None
+    for index, cell in enumerate(nb.cells):
+        where = _cell_where(name, index, cell)
+        is_exercise, is_check, ex_id = _check_cell_marks(cell, where, lesson_id)
+        if pending is not None and not (is_check and ex_id == pending[0]):
+            raise CourseError(f"{pending[1]}: exercise {pending[0]} must be followed directly by its check "
+                              f"cell (tag 'check', metadata.impedlib.exercise = {pending[0]!r})")
+        pending = None
+        if is_exercise:
+            _check_exercise_cell(cell, where, ex_id, seen, lesson)
+            seen.append(ex_id)
+            pending = (ex_id, where)
+        if is_check:
+            answer = _check_check_cell(cell, where, ex_id, previous, lesson)
+            title = specs[ex_id].title if specs is not None and ex_id in specs else ""
+            lesson.titles[ex_id] = title or f"write {answer}"
+        previous = cell
+    if pending is not None:
+        raise CourseError(f"{pending[1]}: exercise {pending[0]} must be followed directly by its check cell")
+    if specs is not None:
+        absent = sorted(set(specs) - set(seen))
+        if absent:
+            raise CourseError(f"{name}: the spec module of lesson {lesson_id} has exercise(s) "
+                              f"{', '.join(absent)} that the notebook lacks")
+    return lesson
+
+
+# ----------------------------------------------------------------------------------------------------------
+# the cell transforms: one idea each, composed by LECTURE_TRANSFORMS (nbgrader's preprocessor pattern)
+# ----------------------------------------------------------------------------------------------------------
+
+
+class CellTransform:
+    """One change a solution cell undergoes on its way to the lecture.
+
+    A transform is called as ``transform(cell, where, lesson)`` on a copy of the cell and returns the
+    (changed) cell, or None to drop it; :meth:`notebook` may change the notebook's own metadata.
+    """
+
+    def __call__(self, cell, where: str, lesson: Lesson):  # pragma: no cover - interface
+        return cell
+
+    def notebook(self, nb) -> None:
+        """Change the notebook's metadata (default: nothing)."""
+
+
+class DropSolutionOnly(CellTransform):
+    """Cells tagged ``solution-only`` are the instructor's: they do not reach the lecture."""
+
+    def __call__(self, cell, where, lesson):
+        return None if SOLUTION_ONLY_TAG in cell_tags(cell) else cell
+
+
+class ClearSolutions(CellTransform):
+    """Each solution block becomes the student stub (code: ``raise NotImplementedError``; markdown: a prompt)."""
+
+    def __call__(self, cell, where, lesson):
+        if cell.cell_type == "code":
+            ex_id = cell_exercise(cell) if is_exercise_cell(cell) else None
+            cell.source = replace_solution_blocks(cell.source, ex_id, lesson.titles.get(ex_id, ""), where=where)
+        elif cell.cell_type == "markdown":
+            cell.source = replace_solution_blocks(cell.source, cell_exercise(cell), where=where, markdown=True)
+        return cell
+
+
+class ClearOutputs(CellTransform):
+    """Outputs and execution counts are cleared: a lecture is committed as a student first opens it."""
+
+    def __call__(self, cell, where, lesson):
+        if cell.cell_type == "code":
+            cell.outputs = []
+            cell.execution_count = None
+        return cell
+
+
+class TagRaises(CellTransform):
+    """Exercise and check cells are tagged ``raises-exception``: "Run All" goes on past an unsolved stub."""
+
+    def __call__(self, cell, where, lesson):
+        tags = cell_tags(cell)
+        if (is_exercise_cell(cell) or is_check_cell(cell)) and RAISES_TAG not in tags:
+            cell.metadata["tags"] = tags + [RAISES_TAG]
+        return cell
+
+
+class StripTransientMetadata(CellTransform):
+    """Execution bookkeeping (timings, collapsed state, widget state) does not reach the lecture."""
+
+    def __call__(self, cell, where, lesson):
+        for key in TRANSIENT_CELL_METADATA:
+            cell.metadata.pop(key, None)
+        return cell
+
+    def notebook(self, nb):
+        for key in TRANSIENT_NB_METADATA:
+            nb.metadata.pop(key, None)
+
+
+class SetKernelspec(CellTransform):
+    """The lecture names the kernel JupyterLab starts for it (``python3``, ipykernel's display name).
+
+    JupyterLab rewrites a notebook's ``kernelspec`` to the kernel it starts; a lecture that already names
+    that kernel does not open as "unsaved".
+    """
+
+    def notebook(self, nb):
+        nb.metadata["kernelspec"] = dict(KERNELSPEC)
+        info = nb.metadata.get("language_info")
+        nb.metadata["language_info"] = {**(info if isinstance(info, dict) else {}), **LANGUAGE_INFO}
+
+
+LECTURE_TRANSFORMS: tuple[CellTransform, ...] = (
+    DropSolutionOnly(),
+    ClearSolutions(),
+    ClearOutputs(),
+    TagRaises(),
+    StripTransientMetadata(),
+    SetKernelspec(),
+)
+
+
+def student_notebook(nb, name: str, *, specs: dict | None = None,
+                     transforms: tuple[CellTransform, ...] = LECTURE_TRANSFORMS):
     """The student version of solution notebook ``nb`` (named ``name``, ``NN_name.ipynb``).
 
-    Checks the notebook's structure on the way (see the module docstring) and raises
-    :class:`CourseError` naming the notebook and the cell on the first problem.
+    :func:`check_structure` first (a :class:`CourseError` names the notebook and the cell on the first
+    problem), then every cell, copied, goes through ``transforms`` in order.
 
     Parameters
     ----------
@@ -245,6 +526,12 @@ def student_notebook(nb, name: str, *, specs: dict | None = None):
     specs : dict, optional
         ``{exercise id: Exercise}`` of the lesson; looked up in the registry when omitted
         (no spec module: the spec checks are skipped).
+    transforms : tuple of CellTransform
+        The pipeline (default :data:`LECTURE_TRANSFORMS`).
+
+    Returns
+    -------
+    nbformat.NotebookNode
 
     Examples
     --------
@@ -258,112 +545,20 @@ def student_notebook(nb, name: str, *, specs: dict | None = None):
     def f(x):
         raise NotImplementedError("Exercise 97.1: write f")
     """
-    m = _NOTEBOOK_RE.match(name)
-    if not m:
-        raise CourseError(f"{name}: solution notebooks are named NN_short_name.ipynb")
-    lesson = m.group(1)
-    meta = nb.metadata.get("impedlib")
-    if not isinstance(meta, dict) or meta.get("lesson") != lesson:
-        got = meta.get("lesson") if isinstance(meta, dict) else None
-        raise CourseError(f"{name}: metadata.impedlib.lesson must be {lesson!r} (the file's number), got {got!r}")
-    if specs is None:
-        try:
-            specs = _spec_exercises(lesson)
-        except Exception as exc:  # noqa: BLE001 - a broken spec module is reported with the notebook
-            raise CourseError(f"{name}: the spec module of lesson {lesson} cannot be loaded: "
-                              f"{type(exc).__name__}: {exc}") from exc
-
+    lesson = check_structure(nb, name, specs=specs)
     out = copy.deepcopy(nb)
-    for key in _TRANSIENT_NB_METADATA:
-        out.metadata.pop(key, None)
+    for transform in transforms:
+        transform.notebook(out)
     cells = []
-    seen: list[str] = []
-    pending: tuple[str, str] | None = None  # (exercise id, where) of an exercise cell awaiting its check
     for index, cell in enumerate(nb.cells):
         where = _cell_where(name, index, cell)
-        tags = _tags(cell)
-        ex_id = _cell_exercise(cell)
-        is_exercise, is_check = "exercise" in tags, "check" in tags
-        if pending is not None and not (is_check and ex_id == pending[0]):
-            raise CourseError(f"{pending[1]}: exercise {pending[0]} must be followed directly by its check "
-                              f"cell (tag 'check', metadata.impedlib.exercise = {pending[0]!r})")
-        pending = None
-        if is_exercise and is_check:
-            raise CourseError(f"{where}: a cell cannot be tagged both 'exercise' and 'check'")
-        if (is_exercise or is_check) and ex_id is None:
-            raise CourseError(f"{where}: tagged {'exercise' if is_exercise else 'check'} but has no "
-                              f"metadata.impedlib.exercise")
-        if ex_id is not None:
-            if not _EXERCISE_ID_RE.match(ex_id) or ex_id.split(".")[0] != lesson:
-                raise CourseError(f"{where}: exercise id {ex_id!r} must look like '{lesson}.k' (lesson {lesson})")
-            if not (is_exercise or is_check):
-                raise CourseError(f"{where}: has metadata.impedlib.exercise {ex_id!r} but neither the tag "
-                                  f"'exercise' nor 'check'")
-        if is_exercise:
-            if cell.cell_type != "code":
-                raise CourseError(f"{where}: an exercise cell must be a code cell")
-            if ex_id in seen:
-                raise CourseError(f"{where}: exercise {ex_id} appears twice")
-            if specs is not None and ex_id not in specs:
-                raise CourseError(f"{where}: exercise {ex_id} is not in the spec module of lesson {lesson} "
-                                  f"(it has {', '.join(sorted(specs)) or 'none'})")
-            if seen and int(ex_id.split(".")[1]) < int(seen[-1].split(".")[1]):
-                raise CourseError(f"{where}: exercise {ex_id} comes after {seen[-1]}: number the exercises in "
-                                  "the order a student meets them")
-            seen.append(ex_id)
-            pending = (ex_id, where)
-        if is_check:
-            if cell.cell_type != "code":
-                raise CourseError(f"{where}: a check cell must be a code cell")
-            if not seen or seen[-1] != ex_id or index == 0 or _cell_exercise(nb.cells[index - 1]) != ex_id:
-                raise CourseError(f"{where}: check cell for {ex_id} does not follow its exercise cell")
-            call = re.search(r"""check\(\s*(['"])""" + re.escape(ex_id) + r"""\1\s*,\s*([A-Za-z_]\w*)""",
-                             cell.source)
-            if call is None:
-                raise CourseError(f"{where}: the check cell must call check({ex_id!r}, <answer>)")
-            if specs is not None and call.group(2) != specs[ex_id].answer_name:
-                raise CourseError(f"{where}: check({ex_id!r}, {call.group(2)}) but the spec's answer_name is "
-                                  f"{specs[ex_id].answer_name!r}")
-            if any(_marker(line) for line in cell.source.splitlines()):
-                raise CourseError(f"{where}: a check cell must not hold a solution block")
-        if SOLUTION_ONLY_TAG in tags:
-            if is_exercise or is_check:
-                raise CourseError(f"{where}: an exercise or check cell cannot be tagged {SOLUTION_ONLY_TAG!r}")
-            continue
         new = copy.deepcopy(cell)
-        if new.cell_type == "code":
-            what = ""
-            if is_exercise:
-                what = specs[ex_id].title if specs is not None and ex_id in specs else ""
-                nxt = nb.cells[index + 1].source if index + 1 < len(nb.cells) else ""
-                answer = re.search(r"""check\(\s*['"][^'"]*['"]\s*,\s*([A-Za-z_]\w*)""", nxt)
-                if not what and answer:
-                    what = f"write {answer.group(1)}"
-            new.source = replace_solution_blocks(new.source, ex_id if is_exercise else None, what,
-                                                 where=where)
-            if is_exercise and not any(_marker(line) == "begin" for line in cell.source.splitlines()):
-                raise CourseError(f"{where}: exercise {ex_id} has no '{BEGIN}' block (the student version "
-                                  f"would hold the solution)")
-            new.outputs = []
-            new.execution_count = None
-            if (is_exercise or is_check) and RAISES_TAG not in tags:
-                # an unsolved stub raises: the tag lets JupyterLab's "Run All" go on past it
-                new.metadata["tags"] = list(tags) + [RAISES_TAG]
-        elif new.cell_type == "markdown":
-            new.source = replace_solution_blocks(new.source, ex_id, where=where, markdown=True)
-        else:
-            if any(_marker(line) for line in new.source.splitlines()):
-                raise CourseError(f"{where}: solution blocks belong in code or markdown cells")
-        for key in _TRANSIENT_CELL_METADATA:
-            new.metadata.pop(key, None)
-        cells.append(new)
-    if pending is not None:
-        raise CourseError(f"{pending[1]}: exercise {pending[0]} must be followed directly by its check cell")
-    if specs is not None:
-        absent = sorted(set(specs) - set(seen))
-        if absent:
-            raise CourseError(f"{name}: the spec module of lesson {lesson} has exercise(s) "
-                              f"{', '.join(absent)} that the notebook lacks")
+        for transform in transforms:
+            new = transform(new, where, lesson)
+            if new is None:
+                break
+        if new is not None:
+            cells.append(new)
     out.cells = cells
     nbformat.validate(out)
     return out
@@ -386,12 +581,12 @@ def _course_dirs(solutions: str | Path | None, lectures: str | Path | None) -> t
     root = None
     if solutions is None or lectures is None:
         root = course_root()
-    return (Path(solutions) if solutions is not None else root / "solutions",
-            Path(lectures) if lectures is not None else root / "lectures")
+    return (Path(solutions) if solutions is not None else root / SOLUTIONS,
+            Path(lectures) if lectures is not None else root / LECTURES)
 
 
 def _solution_paths(solutions: Path) -> list[Path]:
-    return sorted(p for p in solutions.glob("*.ipynb") if p.is_file())
+    return notebook_files(solutions)
 
 
 def build(solutions: str | Path | None = None, lectures: str | Path | None = None, *,
@@ -491,9 +686,9 @@ def clean_solution_notebook(path: str | Path) -> bool:
         if cell.cell_type == "code":
             cell.outputs = []
             cell.execution_count = None
-        for key in _TRANSIENT_CELL_METADATA:
+        for key in TRANSIENT_CELL_METADATA:
             cell.metadata.pop(key, None)
-    for key in _TRANSIENT_NB_METADATA:
+    for key in TRANSIENT_NB_METADATA:
         nb.metadata.pop(key, None)
     nbformat.validate(nb)
     text = render_notebook(nb)
@@ -513,8 +708,8 @@ def exercise_summary() -> str:
     - 02.1 PD + gravity compensation torque (2 points): missing gravity term; sign of f_int
     """
     out = []
-    for lesson in _registry.all_lessons():
-        exercises = _registry.lesson_exercises(lesson)
+    for lesson in grading.all_lessons():
+        exercises = grading.lesson_exercises(lesson)
         total = sum(ex.points for ex in exercises)
         out.append(f"## Lesson {lesson} ({total:g} points)")
         for ex in exercises:
