@@ -1,13 +1,21 @@
-"""The ``impedlib`` command line.
+"""The ``impedlib`` command line (also ``python -m impedlib``).
 
 Sub-commands live in the module that owns the idea; this file only dispatches. Each command module
-exposes ``add_arguments(parser)`` and ``run(args) -> int``.
+exposes ``add_arguments(parser)`` and ``run(args) -> int``; only the chosen command's module is imported.
 
-    impedlib lab                 open the course (lectures/) in JupyterLab
+    impedlib fetch [DIR]         copy the lessons into DIR (keeps the ones you changed)
+    impedlib lab [--dir DIR]     open your lesson folder in JupyterLab (fetches into an empty one)
     impedlib course build|check  generate lectures/ from solutions/, or check they are in step
     impedlib grade ...           grade student submissions
+    impedlib report ...          render a class view from the grader's reports
     impedlib gradescope ...      build a Gradescope autograder bundle for a lesson
     impedlib book ...            build the course book
+
+Examples
+--------
+>>> main(["--version"])  # doctest: +SKIP
+0.1.0
+0
 """
 
 from __future__ import annotations
@@ -18,18 +26,37 @@ import sys
 
 from .. import __version__
 
+__all__ = ["COMMANDS", "build_parser", "main"]
+
 # command -> (module, one-line help)
 COMMANDS = {
-    "lab": ("impedlib.course.lab", "open the course notebooks (lectures/) in JupyterLab"),
+    "fetch": ("impedlib.course.fetch", "copy the lessons into a folder (keeps the lessons you changed)"),
+    "lab": ("impedlib.course.lab", "open your lesson folder in JupyterLab (fetches the lessons into an empty one)"),
     "course": ("impedlib.course.build", "generate lectures/ from solutions/ (build) or check they are in step"),
     "grade": ("impedlib.grading.runner", "grade student notebooks safely, with feedback"),
+    "report": ("impedlib.grading._reports", "render a class view (pass rates, common mistakes) from reports"),
     "gradescope": ("impedlib.grading.gradescope", "build a Gradescope autograder bundle for a lesson"),
     "book": ("impedlib.course.book", "build the course book (static HTML, works offline)"),
 }
 
 
 def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
-    """Build the parser; only the ``selected`` command's module is imported (keeps start-up fast)."""
+    """Build the parser; only the ``selected`` command's module is imported (keeps start-up fast).
+
+    Parameters
+    ----------
+    selected : str, optional
+        The command whose arguments are wanted.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+
+    Examples
+    --------
+    >>> build_parser("fetch").parse_args(["fetch", "course"]).dir
+    'course'
+    """
     parser = argparse.ArgumentParser(prog="impedlib", description="impedlib: the impedance-control course.")
     parser.add_argument("--version", action="store_true", help="print the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -39,15 +66,35 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
             continue
         try:
             module = importlib.import_module(module_name)
-        except ImportError as exc:  # a command whose optional dependencies are missing
-            p.set_defaults(_unavailable=f"'impedlib {name}' is unavailable: {exc}")
+            add, run = module.add_arguments, module.run
+        except (ImportError, AttributeError) as exc:  # optional dependencies missing, or not there yet
+            p.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+            p.set_defaults(_unavailable=f"'impedlib {name}' is unavailable: {type(exc).__name__}: {exc}")
             continue
-        module.add_arguments(p)
-        p.set_defaults(_run=module.run)
+        add(p)
+        p.set_defaults(_run=run)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line ``argv`` (default: ``sys.argv[1:]``); the exit code.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after ``impedlib``.
+
+    Returns
+    -------
+    int
+        0 on success, 2 on a usage problem or an unavailable command, else the command's own code.
+
+    Examples
+    --------
+    >>> main(["course", "check"])  # doctest: +SKIP
+    lectures in step: 10 notebook(s)
+    0
+    """
     argv = sys.argv[1:] if argv is None else list(argv)
     selected = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(selected)
