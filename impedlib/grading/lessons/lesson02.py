@@ -20,9 +20,16 @@ simulations built here (PD + g, plain PD, a push, a start beyond pi, a full Kp a
 from __future__ import annotations
 
 import numpy as np
+from scipy.optimize import brentq
 
-from ..spec import Case, Compare, Exercise, Mistake, scaled
-from ._common import gain_matrix as _gain
+from ...controllers import PD, PDGravity
+from ...dynamics import PlanarArm
+from ...energy import pd_gravity_lyapunov
+from ...environments import ExternalForce
+from ...simulation import simulate
+from ..compare import Compare, scaled
+from ..model import Case, Exercise, Mistake
+from ._common import describe_matrix, random_arm, random_gain
 from ._common import state as _a
 from ._common import validate_like_q as _validate_like_q
 from ._common import wrap as _wrap
@@ -31,16 +38,38 @@ __all__ = ["EXERCISES"]
 
 
 def _arms():
-    from ...dynamics import PlanarArm
-
+    pendulum = PlanarArm.uniform_rods(1, mass=1.0, length=0.5)        # lesson 02's own pendulum
     two = PlanarArm.uniform_rods(2, mass=1.0, length=0.5)
     three = PlanarArm([2.0, 1.5, 0.5], [0.6, 0.5, 0.3], damping=[0.1, 0.1, 0.05])
     tip = PlanarArm.point_masses([1.0, 0.8], [0.7, 0.4])
-    return two, three, tip
+    return pendulum, two, three, tip
 
 
 _KP_FULL = np.array([[60.0, 12.0], [12.0, 25.0]])
 _KD_FULL = np.array([[8.0, -1.5], [-1.5, 4.0]])
+_KP3_FULL = np.array([[80.0, 15.0, -5.0], [15.0, 40.0, 6.0], [-5.0, 6.0, 10.0]])
+_KD3_FULL = np.array([[12.0, -2.0, 0.5], [-2.0, 6.0, 1.0], [0.5, 1.0, 1.5]])
+
+
+def _random_joint_cases(rng, count, *, with_kd=True, kp=(10.0, 100.0), kd=(1.0, 20.0)):
+    """Fresh cases of 02.1 / 02.2: arms of 1 to 4 links, diagonal or full gain matrices, any angles."""
+    cases = []
+    for k in range(count):
+        n = int(rng.integers(1, 5))
+        arm = random_arm(rng, n)
+        q, q_d = rng.uniform(-np.pi, np.pi, size=(2, n))
+        qd = rng.uniform(-3.0, 3.0, size=n)
+        full = bool(rng.random() < 0.6)
+        Kp = random_gain(rng, n, *kp, full=full)
+        args = (arm, q, qd, q_d, Kp)
+        desc = f"{n}-link arm, q = {np.round(q, 3)}, qd = {np.round(qd, 3)}, q_d = {np.round(q_d, 3)}, " \
+               f"Kp = {describe_matrix(Kp)}"
+        if with_kd:
+            Kd = random_gain(rng, n, *kd, full=full)
+            args = args + (Kd,)
+            desc += f", Kd = {describe_matrix(Kd)}"
+        cases.append(Case(name=f"random {n}-link case {k + 1}", args=args, description=desc))
+    return cases
 
 
 # ------------------------------------------------------------------------------------------------------
@@ -49,22 +78,19 @@ _KD_FULL = np.array([[8.0, -1.5], [-1.5, 4.0]])
 
 def pd_gravity_reference(arm, q, qd, q_d, Kp, Kd):
     """tau = g(q) - Kp wrap(q - q_d) - Kd qd (N m), computed by :class:`impedlib.PDGravity`."""
-    from ...controllers import PDGravity
-
     ctrl = PDGravity(arm, Kp=Kp, Kd=Kd, target=np.asarray(q_d, dtype=float))
     return np.asarray(ctrl(0.0, np.asarray(q, dtype=float), np.asarray(qd, dtype=float),
                            np.zeros(arm.task_dim)), dtype=float)
 
 
 def _pdg(arm, q, qd, q_d, Kp, Kd, *, grav=1.0, wrap=True, err_sign=1.0, kd_on_error=False):
-    q, qd, q_d = (np.asarray(v, dtype=float) for v in (q, qd, q_d))
-    n = q.shape[0]
+    q, qd, q_d, Kp, Kd = (np.asarray(v, dtype=float) for v in (q, qd, q_d, Kp, Kd))
     e = q - q_d
     if wrap:
         e = _wrap(e)
     e = err_sign * e
     damp = e if kd_on_error else qd
-    return grav * arm.gravity(q) - _gain(Kp, n) @ e - _gain(Kd, n) @ damp
+    return grav * arm.gravity(q) - Kp @ e - Kd @ damp
 
 
 def _pdg_no_gravity(arm, q, qd, q_d, Kp, Kd):
@@ -93,44 +119,49 @@ def _pdg_elementwise(arm, q, qd, q_d, Kp, Kd):
 
 
 def _pdg_gravity_at_target(arm, q, qd, q_d, Kp, Kd):
-    q, qd, q_d = (np.asarray(v, dtype=float) for v in (q, qd, q_d))
-    n = q.shape[0]
-    return arm.gravity(q_d) - _gain(Kp, n) @ _wrap(q - q_d) - _gain(Kd, n) @ qd
+    q, qd, q_d, Kp, Kd = (np.asarray(v, dtype=float) for v in (q, qd, q_d, Kp, Kd))
+    return arm.gravity(q_d) - Kp @ _wrap(q - q_d) - Kd @ qd
 
 
 def _pdg_swapped(arm, q, qd, q_d, Kp, Kd):
     return _pdg(arm, q, qd, q_d, Kd, Kp)
 
 
+def _pdg_random(rng):
+    return _random_joint_cases(rng, 6)
+
+
 def _pdg_cases(rng):
-    two, three, tip = _arms()
+    pendulum, two, three, tip = _arms()
     cases = [
+        Case(name="pendulum at its target, at rest",
+             args=(pendulum, _a(0.5), _a(0.0), _a(0.5), np.array([[4.0]]), np.array([[0.6]])),
+             description="lesson 02's 1-link pendulum (n = 1), Kp = [[4]] N m/rad, Kd = [[0.6]] N m s/rad: "
+                         "only gravity compensation is left"),
+        Case(name="pendulum, error across the +-pi seam",
+             args=(pendulum, _a(3.0), _a(1.5), _a(-3.0), np.array([[4.0]]), np.array([[0.6]])),
+             description="q = 3.0 rad, q_d = -3.0 rad: the short way round is -0.283 rad, not 6 rad"),
         Case(name="2-link arm at its target, at rest",
-             args=(two, _a(0.4, -0.3), _a(0.0, 0.0), _a(0.4, -0.3), 50.0, 10.0),
+             args=(two, _a(0.4, -0.3), _a(0.0, 0.0), _a(0.4, -0.3), np.diag([50.0, 50.0]), np.diag([10.0, 10.0])),
              description="zero error and velocity: only gravity compensation is left"),
-        Case(name="2-link arm, small error, moving", args=(two, _a(0.2, 0.5), _a(0.3, -0.4), _a(0.0, 0.8), 50.0, 10.0),
-             description="Kp = 50 N m/rad, Kd = 10 N m s/rad"),
+        Case(name="2-link arm, small error, moving",
+             args=(two, _a(0.2, 0.5), _a(0.3, -0.4), _a(0.0, 0.8), np.diag([50.0, 30.0]), np.diag([10.0, 6.0])),
+             description="Kp = diag(50, 30) N m/rad, Kd = diag(10, 6) N m s/rad"),
         Case(name="2-link arm, error across the +-pi seam",
-             args=(two, _a(3.0, -0.2), _a(0.5, 0.1), _a(-3.0, 0.1), 40.0, 5.0),
+             args=(two, _a(3.0, -0.2), _a(0.5, 0.1), _a(-3.0, 0.1), np.diag([40.0, 40.0]), np.diag([5.0, 5.0])),
              description="q1 = 3.0 rad, q1_d = -3.0 rad: the short way round is -0.283 rad, not 6 rad"),
         Case(name="tip-mass arm, full gain matrices",
              args=(tip, _a(-1.0, 2.0), _a(-0.2, 0.6), _a(0.5, 1.0), _KP_FULL, _KD_FULL),
              description="symmetric positive definite Kp and Kd with off-diagonal terms"),
-        Case(name="3-link damped arm, vector gains",
+        Case(name="3-link damped arm, diagonal gains",
              args=(three, _a(0.1, 2.9, -0.5), _a(0.4, 0.0, -1.0), _a(0.6, -3.0, 0.2),
-                   np.array([80.0, 40.0, 10.0]), np.array([12.0, 6.0, 1.5])),
-             description="gains given as diagonals; joint 2's error wraps"),
+                   np.diag([80.0, 40.0, 10.0]), np.diag([12.0, 6.0, 1.5])),
+             description="n = 3, joint 2's error wraps"),
+        Case(name="3-link damped arm, full gain matrices",
+             args=(three, _a(-2.5, 1.0, 3.1), _a(-1.0, 2.0, 0.5), _a(2.9, 0.4, -3.0), _KP3_FULL, _KD3_FULL),
+             description="n = 3, off-diagonal gains, joints 1 and 3 wrap"),
     ]
-    for k in range(2):
-        q = rng.uniform(-np.pi, np.pi, size=2)
-        q_d = rng.uniform(-np.pi, np.pi, size=2)
-        qd = rng.uniform(-2.0, 2.0, size=2)
-        kp, kd = rng.uniform(10.0, 100.0), rng.uniform(1.0, 20.0)
-        cases.append(Case(name=f"random 2-link case {k + 1}",
-                          args=(two, q, qd, q_d, float(kp), float(kd)),
-                          description=f"q = {np.round(q, 3)}, qd = {np.round(qd, 3)}, q_d = {np.round(q_d, 3)}, "
-                                      f"Kp = {kp:.2f}, Kd = {kd:.2f}"))
-    return cases
+    return cases + _random_joint_cases(rng, 2)
 
 
 PD_GRAVITY = Exercise(
@@ -140,46 +171,46 @@ PD_GRAVITY = Exercise(
     answer_name="pd_gravity_torque",
     kind="function",
     cases=_pdg_cases,
+    random_cases=_pdg_random,
+    shortcuts=("PDGravity", "PD"),
     reference=pd_gravity_reference,
     compare=Compare(rtol=1e-6, atol=1e-9, units="N m"),
     validate=_validate_like_q,
     mistakes=[
         Mistake(name="missing gravity term",
                 hint="Your torque lacks the gravity compensation term: at the target, at rest, the law must "
-                     "still hold the arm up (section 1's law has three terms; arm.gravity(q) gives g(q)).",
+                     "still hold the arm up (count the terms of section 1's law; arm.gravity(q) gives g(q)).",
                 wrong=_pdg_no_gravity),
         Mistake(name="gravity with the wrong sign",
-                hint="g(q) sits on the left of M qdd + C qd + g = tau, so compensating it means ADDING "
-                     "+arm.gravity(q) to the torque.",
+                hint="Your gravity term has the wrong sign: it doubles gravity instead of cancelling it. "
+                     "Look at which side of M qdd + C qd + B qd + g = tau the term g sits on.",
                 wrong=_pdg_minus_gravity),
         Mistake(name="unwrapped angle error",
-                hint="Wrap the error to (-pi, pi] (e.g. impedlib.wrap_angle(q - q_d)): q = 3.0 and "
-                     "q_d = -3.0 rad are only 0.28 rad apart.",
+                hint="The angle error must be wrapped to (-pi, pi] (wrap_angle): q = 3.0 and q_d = -3.0 rad "
+                     "are only 0.28 rad apart on the circle.",
                 wrong=_pdg_unwrapped),
         Mistake(name="sign of the error",
-                hint="The error is e = q - q_d and the law is -Kp e; with e = q_d - q the spring pushes AWAY "
-                     "from the target (positive feedback).",
+                hint="Your spring pushes AWAY from the target (positive feedback): check the definition of the "
+                     "error e in the notation of the lesson's first cell.",
                 wrong=_pdg_error_sign),
         Mistake(name="Kd on the error instead of the velocity",
-                hint="The damping term acts on the joint velocity: -Kd qd, not -Kd e.",
+                hint="Your damping term acts on the position error; a damper acts on a velocity (section 1).",
                 wrong=_pdg_kd_error),
         Mistake(name="elementwise gain product",
-                hint="Kp and Kd may be full n x n matrices: a gain matrix acts on a vector by the matrix "
-                     "product (@), while Kp * e broadcasts to an (n, n) array. Turn each gain into a matrix "
-                     "first (a scalar k is k I, a vector is a diagonal matrix, np.diag).",
+                hint="Kp and Kd are n x n matrices: a matrix acts on a vector by the matrix product (@), while "
+                     "Kp * e broadcasts to an (n, n) array.",
                 wrong=_pdg_elementwise),
         Mistake(name="gravity evaluated at the target",
-                hint="Gravity compensation cancels the gravity torque where the arm IS: evaluate it at the "
-                     "measured q, not at the target q_d.",
+                hint="Gravity compensation must cancel the gravity torque where the arm IS, not where it "
+                     "should be.",
                 wrong=_pdg_gravity_at_target),
         Mistake(name="Kp and Kd swapped",
-                hint="Kp (N m/rad) multiplies the position error and Kd (N m s/rad) the velocity: you swapped "
-                     "them.",
+                hint="Kp (N m/rad) and Kd (N m s/rad) are swapped: look at their units.",
                 wrong=_pdg_swapped),
     ],
     hint="Compare your code term by term with the law of section 1, and test it by hand: at the target at rest "
-         "it must return arm.gravity(q). Each gain may be a scalar k (meaning k I), a length-n vector (a diagonal "
-         "matrix) or an n x n matrix: turn it into an n x n matrix before multiplying.",
+         "it must return arm.gravity(q). It must work for any number of joints n (lesson 02's pendulum has "
+         "n = 1) and for full gain matrices.",
 )
 
 
@@ -189,20 +220,17 @@ PD_GRAVITY = Exercise(
 
 def v_cl_reference(arm, q, qd, q_d, Kp):
     """V_CL = 1/2 qd^T M(q) qd + 1/2 e^T Kp e (J), e = wrap(q - q_d): :func:`impedlib.energy.pd_gravity_lyapunov`."""
-    from ...energy import pd_gravity_lyapunov
-
     return float(pd_gravity_lyapunov(arm, np.asarray(q, dtype=float), np.asarray(qd, dtype=float), Kp,
                                      np.asarray(q_d, dtype=float)))
 
 
 def _vcl(arm, q, qd, q_d, Kp, *, factor=0.5, identity=False, wrap=True, epot=False):
-    q, qd, q_d = (np.asarray(v, dtype=float) for v in (q, qd, q_d))
-    n = q.shape[0]
+    q, qd, q_d, Kp = (np.asarray(v, dtype=float) for v in (q, qd, q_d, Kp))
     e = q - q_d
     if wrap:
         e = _wrap(e)
-    M = np.eye(n) if identity else arm.mass_matrix(q)
-    v = factor * qd @ M @ qd + factor * e @ _gain(Kp, n) @ e
+    M = np.eye(q.shape[0]) if identity else arm.mass_matrix(q)
+    v = factor * qd @ M @ qd + factor * e @ Kp @ e
     if epot:
         v += float(arm.potential_energy(q))
     return float(v)
@@ -230,29 +258,33 @@ def _vcl_elementwise(arm, q, qd, q_d, Kp):
     return float(0.5 * qd @ arm.mass_matrix(q) @ qd + 0.5 * np.sum(np.asarray(Kp, dtype=float) * e**2))
 
 
+def _vcl_random(rng):
+    return _random_joint_cases(rng, 6, with_kd=False)
+
+
 def _vcl_cases(rng):
-    two, three, tip = _arms()
+    pendulum, two, three, tip = _arms()
     cases = [
-        Case(name="2-link arm at rest, small error", args=(two, _a(0.3, 0.2), _a(0.0, 0.0), _a(0.0, 0.0), 50.0),
+        Case(name="pendulum, moving, error across the seam",
+             args=(pendulum, _a(-3.0), _a(2.0), _a(2.8), np.array([[4.0]])),
+             description="lesson 02's pendulum (n = 1): q - q_d = -5.8 rad wraps to 0.483 rad"),
+        Case(name="2-link arm at rest, small error",
+             args=(two, _a(0.3, 0.2), _a(0.0, 0.0), _a(0.0, 0.0), np.diag([50.0, 50.0])),
              description="only the artificial spring stores energy"),
-        Case(name="2-link arm at its target, moving", args=(two, _a(0.5, 1.0), _a(1.0, -2.0), _a(0.5, 1.0), 50.0),
+        Case(name="2-link arm at its target, moving",
+             args=(two, _a(0.5, 1.0), _a(1.0, -2.0), _a(0.5, 1.0), np.diag([50.0, 20.0])),
              description="only kinetic energy"),
         Case(name="tip-mass arm, full Kp, error across the seam",
              args=(tip, _a(3.0, 1.0), _a(0.4, -0.7), _a(-2.9, 0.4), _KP_FULL),
              description="q1 - q1_d = 5.9 rad wraps to -0.383 rad"),
         Case(name="3-link arm, diagonal Kp",
-             args=(three, _a(-0.5, 2.8, 0.3), _a(0.2, 0.5, -1.5), _a(0.1, -2.9, 0.0), np.array([80.0, 40.0, 10.0])),
-             description="joint 2's error wraps"),
+             args=(three, _a(-0.5, 2.8, 0.3), _a(0.2, 0.5, -1.5), _a(0.1, -2.9, 0.0), np.diag([80.0, 40.0, 10.0])),
+             description="n = 3, joint 2's error wraps"),
+        Case(name="3-link arm, full Kp",
+             args=(three, _a(1.2, -0.4, 2.5), _a(-0.6, 1.1, 0.8), _a(0.4, 0.3, -2.9), _KP3_FULL),
+             description="n = 3, off-diagonal stiffness, joint 3's error wraps"),
     ]
-    for k in range(2):
-        q = rng.uniform(-np.pi, np.pi, size=2)
-        q_d = rng.uniform(-np.pi, np.pi, size=2)
-        qd = rng.uniform(-2.0, 2.0, size=2)
-        kp = rng.uniform(10.0, 100.0)
-        cases.append(Case(name=f"random 2-link case {k + 1}", args=(two, q, qd, q_d, float(kp)),
-                          description=f"q = {np.round(q, 3)}, qd = {np.round(qd, 3)}, q_d = {np.round(q_d, 3)}, "
-                                      f"Kp = {kp:.2f}"))
-    return cases
+    return cases + _random_joint_cases(rng, 2, with_kd=False)
 
 
 def _validate_scalar(got, case):
@@ -268,33 +300,35 @@ V_CL = Exercise(
     answer_name="v_cl",
     kind="function",
     cases=_vcl_cases,
+    random_cases=_vcl_random,
+    shortcuts=("pd_gravity_lyapunov",),
     reference=v_cl_reference,
     compare=Compare(rtol=1e-6, atol=1e-9, units="J"),
     validate=_validate_scalar,
     mistakes=[
         Mistake(name="missing 1/2",
-                hint="Both terms are energies and carry a factor 1/2: 1/2 qd^T M qd and 1/2 e^T Kp e.",
+                hint="Your value is twice V_CL: both terms are energies; compare them with the kinetic energy "
+                     "of lesson 01 and with the energy stored in a spring.",
                 wrong=_vcl_no_half),
         Mistake(name="identity instead of M",
-                hint="The kinetic energy is 1/2 qd^T M(q) qd with the arm's mass matrix (arm.mass_matrix(q)), "
-                     "not 1/2 qd^T qd.",
+                hint="Your kinetic energy ignores the arm's inertia: it depends on the configuration through "
+                     "the mass matrix (lesson 01, arm.mass_matrix(q)).",
                 wrong=_vcl_identity),
         Mistake(name="potential energy still included",
-                hint="In V_CL = V + Psi the potential energy cancels: Psi = 1/2 e^T Kp e - E_pot removes the "
-                     "E_pot of V. Do not add arm.potential_energy(q).",
+                hint="You added the arm's potential energy. In V_CL = V + Psi the shaped potential Psi removes "
+                     "it (section 2).",
                 wrong=_vcl_epot),
         Mistake(name="unwrapped angle error",
-                hint="Use the wrapped error e = wrap(q - q_d) in (-pi, pi]: the controller's spring acts on the "
-                     "short way round.",
+                hint="Use the wrapped error in (-pi, pi]: the controller's spring acts on the short way round.",
                 wrong=_vcl_unwrapped),
         Mistake(name="elementwise gain product",
-                hint="With a full matrix Kp the spring energy is the quadratic form 1/2 e^T Kp e (e @ K @ e); "
-                     "sum(Kp * e**2) is right only for scalar or diagonal gains.",
+                hint="sum(Kp * e**2) is not the spring energy of a full matrix Kp: the energy is a quadratic "
+                     "form in e (vector, matrix, vector).",
                 wrong=_vcl_elementwise),
     ],
-    hint="V_CL is the arm's kinetic energy plus the energy stored in the virtual spring (section 2's equation), "
-         "with the wrapped error; a scalar or vector Kp means k I or a diagonal matrix. Check by hand: at the "
-         "target it is the kinetic energy alone, at rest the spring energy alone. Return one float (J).",
+    hint="V_CL is the arm's kinetic energy plus the energy stored in the virtual spring (section 2), with the "
+         "wrapped error and the n x n matrix Kp. Check by hand: at the target it is the kinetic energy alone, at "
+         "rest the spring energy alone. It must work for any n. Return one float (J).",
 )
 
 
@@ -303,8 +337,6 @@ V_CL = Exercise(
 # ------------------------------------------------------------------------------------------------------
 
 def _root(fun, a, b):
-    from scipy.optimize import brentq
-
     return float(brentq(fun, a, b, xtol=1e-14, rtol=4 * np.finfo(float).eps, maxiter=200))
 
 
@@ -338,6 +370,20 @@ def _se_rest_angle(m, c, Kp, q_d, g=9.81):
     return q_d + steady_error_reference(m, c, Kp, q_d, g)
 
 
+def _se_random(rng, count=3):
+    cases = []
+    for k in range(count):
+        m, c = rng.uniform(0.5, 3.0), rng.uniform(0.2, 0.8)
+        g = float(rng.choice([9.81, 1.62, 3.71]))
+        kp = rng.uniform(1.2, 4.0) * m * g * c
+        q_d = rng.uniform(-np.pi, np.pi)
+        cases.append(Case(name=f"random case {k + 1}", args=(float(m), float(c), float(kp), float(q_d)),
+                          kwargs={"g": g},
+                          description=f"m = {m:.3f} kg, c = {c:.3f} m, Kp = {kp:.3f} N m/rad, q_d = {q_d:.3f} rad, "
+                                      f"g = {g} m/s^2"))
+    return cases
+
+
 def _se_cases(rng):
     cases = [
         Case(name="horizontal target, Kp = 1.5 m g c", args=(1.0, 0.5, 1.5 * 9.81 * 0.5, 0.0),
@@ -365,6 +411,7 @@ STEADY_ERROR = Exercise(
     answer_name="steady_error_pd",
     kind="function",
     cases=_se_cases,
+    random_cases=_se_random,
     reference=steady_error_reference,
     compare=Compare(rtol=1e-6, atol=1e-8, units="rad"),
     validate=_validate_scalar,
@@ -375,9 +422,8 @@ STEADY_ERROR = Exercise(
                      "finder on the bracket given there).",
                 wrong=_se_linearised),
         Mistake(name="sign of the equilibrium condition",
-                hint="At rest the motor torque -Kp e must equal the gravity torque m g c cos(q) (from "
-                     "M qdd + g(q) = tau): Kp e = -m g c cos(q_d + e). Below a horizontal target the arm sags "
-                     "DOWN (e < 0).",
+                hint="Your equilibrium condition has the gravity term with the wrong sign: below a horizontal "
+                     "target the arm must sag DOWN (e < 0). Redo the balance of M qdd + g(q) = tau at rest.",
                 wrong=_se_sign),
         Mistake(name="sin for cos",
                 hint="Joint angles are measured from +x (horizontal), so the gravity torque is m g c cos(q), "
@@ -401,7 +447,6 @@ STEADY_ERROR = Exercise(
 
 def _v_cl_series(arm, traj, q_d, Kp, *, wrap=True, kinetic=True, spring=True, factor=0.5):
     q, qd = np.asarray(traj.q, dtype=float), np.asarray(traj.qd, dtype=float)
-    n = q.shape[1]
     e = q - np.asarray(q_d, dtype=float)
     if wrap:
         e = _wrap(e)
@@ -409,7 +454,7 @@ def _v_cl_series(arm, traj, q_d, Kp, *, wrap=True, kinetic=True, spring=True, fa
     if kinetic:
         V = V + factor * np.einsum("ti,tij,tj->t", qd, arm.mass_matrix(q), qd)
     if spring:
-        V = V + factor * np.einsum("ti,ij,tj->t", e, _gain(Kp, n), e)
+        V = V + factor * np.einsum("ti,ij,tj->t", e, np.asarray(Kp, dtype=float), e)
     return V
 
 
@@ -420,8 +465,6 @@ def _rise(V):
 
 def largest_rise_reference(arm, traj, q_d, Kp):
     """max_j [V_CL(t_j) - min_{i <= j} V_CL(t_i)] (J) with V_CL from :func:`impedlib.energy.pd_gravity_lyapunov`."""
-    from ...energy import pd_gravity_lyapunov
-
     V = pd_gravity_lyapunov(arm, np.asarray(traj.q, dtype=float), np.asarray(traj.qd, dtype=float), Kp,
                             np.asarray(q_d, dtype=float))
     return _rise(V)
@@ -458,23 +501,46 @@ def _lr_no_half(arm, traj, q_d, Kp):
     return _rise(_v_cl_series(arm, traj, q_d, Kp, factor=1.0))
 
 
-def _lr_cases(rng):
-    from ...controllers import PD, PDGravity
-    from ...dynamics import PlanarArm
-    from ...environments import ExternalForce
-    from ...simulation import simulate
+_LR_SIM = {"t_final": 1.5, "dt": 0.02, "rtol": 1e-7, "atol": 1e-9}
 
+
+def _lr_random(rng):
+    """Two fresh short runs: PD + g or plain PD on a random arm of 1 to 3 links, from a random state."""
+    cases = []
+    for k in range(2):
+        n = int(rng.integers(1, 4))
+        arm = random_arm(rng, n)
+        q_d = rng.uniform(-np.pi, np.pi, size=n)
+        q0 = q_d + rng.uniform(-3.5, 3.5, size=n)
+        qd0 = rng.uniform(-2.0, 2.0, size=n)
+        Kp = random_gain(rng, n, 10.0, 60.0, full=bool(rng.random() < 0.5))
+        Kd = random_gain(rng, n, 1.0, 6.0, full=False)
+        gravity = bool(rng.random() < 0.7)
+        ctrl = PDGravity(arm, Kp=Kp, Kd=Kd, target=q_d) if gravity else PD(Kp=Kp, Kd=Kd, target=q_d, wrap=True)
+        cases.append(Case(name=f"random {'PD + g' if gravity else 'plain PD'} run {k + 1} ({n} links)",
+                          args=(arm, simulate(arm, ctrl, q0=q0, qd0=qd0, **_LR_SIM), q_d, Kp),
+                          description=f"q(0) = {np.round(q0, 3)} rad, qd(0) = {np.round(qd0, 3)} rad/s, "
+                                      f"q_d = {np.round(q_d, 3)} rad, Kp = {describe_matrix(Kp)} N m/rad, "
+                                      f"Kd = {describe_matrix(Kd)} N m s/rad"))
+    return cases
+
+
+def _lr_cases(rng):
     arm = PlanarArm.uniform_rods(2, mass=1.0, length=0.5, damping=0.02)
     tip = PlanarArm.point_masses([1.0, 0.8], [0.7, 0.4], damping=[0.05, 0.05])
+    pendulum = PlanarArm.uniform_rods(1, mass=1.0, length=0.5)
+    three = PlanarArm([2.0, 1.5, 0.5], [0.6, 0.5, 0.3], damping=[0.1, 0.1, 0.05])
     q_d = np.array([np.pi / 4, np.pi / 3])
     Kp, Kd = np.diag([30.0, 10.0]), np.diag([4.0, 1.0])
-    kw = {"t_final": 1.5, "dt": 0.02, "rtol": 1e-7, "atol": 1e-9}
+    kw = _LR_SIM
     pdg = PDGravity(arm, Kp=Kp, Kd=Kd, target=q_d)
 
     def push(t):
         return np.array([0.0, -8.0]) if 0.3 < t < 0.6 else np.zeros(2)
 
     tq = np.array([3.0, 0.3])
+    q3 = np.array([0.5, -0.4, 0.3])
+    kp3, kd3 = np.diag([60.0, 30.0, 8.0]), np.diag([8.0, 4.0, 1.0])
     cases = [
         Case(name="PD + g lifts the 2-link arm from hanging",
              args=(arm, simulate(arm, pdg, q0=[-np.pi / 2, 0.0], qd0=[0.0, 0.0], **kw), q_d, Kp),
@@ -496,6 +562,16 @@ def _lr_cases(rng):
                                  q0=tq + np.array([2.9, -0.6]), qd0=[12.0, 0.0], **kw), tq, _KP_FULL),
              description="e(0) = (2.9, -0.6) rad, qd1(0) = 12 rad/s, Kp = [[60, 12], [12, 25]] N m/rad: the "
                          "wrapped spring energy jumps when e1 passes pi"),
+        Case(name="plain PD on the pendulum, started 3 rad away",
+             args=(pendulum, simulate(pendulum, PD(Kp=np.array([[4.0]]), Kd=np.array([[0.6]]), target=[0.5],
+                                                   wrap=True), q0=[3.5], qd0=[0.0], **kw),
+                   np.array([0.5]), np.array([[4.0]])),
+             description="n = 1, q(0) = 3.5 rad, q_d = 0.5 rad, Kp = [[4]] N m/rad, Kd = [[0.6]] N m s/rad"),
+        Case(name="PD + g on the 3-link arm, joint 1 wraps",
+             args=(three, simulate(three, PDGravity(three, Kp=kp3, Kd=kd3, target=q3),
+                                   q0=q3 + np.array([3.6, 0.5, 0.0]), qd0=[0.0, 0.0, 2.0], **kw), q3, kp3),
+             description="n = 3, e(0) = (3.6, 0.5, 0) rad, Kp = diag(60, 30, 8) N m/rad, "
+                         "Kd = diag(8, 4, 1) N m s/rad"),
     ]
     q0 = rng.uniform(-np.pi, np.pi, size=2)
     qd0 = rng.uniform(-2.0, 2.0, size=2)
@@ -516,41 +592,42 @@ LARGEST_RISE = Exercise(
     answer_name="v_cl_largest_rise",
     kind="function",
     cases=_lr_cases,
+    random_cases=_lr_random,
+    shortcuts=("lyapunov_check",),
     reference=largest_rise_reference,
     compare=Compare(rtol=1e-6, atol=1e-7, units="J"),
     validate=_validate_scalar,
     mistakes=[
         Mistake(name="kinetic energy only",
                 hint="You checked the kinetic energy alone: it must grow when the arm starts to move. The "
-                     "Lyapunov candidate is V_CL (section 2), kinetic energy PLUS the spring energy.",
+                     "Lyapunov candidate is V_CL of section 2.",
                 wrong=_lr_kinetic),
         Mistake(name="the arm's own energy",
                 hint="traj.energy is the arm's kinetic plus GRAVITATIONAL energy; the controller replaces "
                      "gravity's potential by the spring's, so evaluate V_CL (section 2) along the trajectory.",
                 wrong=_lr_arm_energy),
         Mistake(name="unwrapped angle error",
-                hint="The simulated angles are continuous (not wrapped): wrap the error q - q_d to (-pi, pi] at "
-                     "every sample, as the controller does, before evaluating the spring energy.",
+                hint="The simulated angles are continuous (not wrapped): the spring energy of V_CL uses the "
+                     "wrapped error at every sample, as the controller does.",
                 wrong=_lr_unwrapped),
         Mistake(name="largest decrease instead of rise",
                 hint="A rise is a LATER value minus an EARLIER one; you measured how much V_CL fell.",
                 wrong=_lr_decrease),
         Mistake(name="consecutive samples only",
-                hint="A slow creep made of many small steps is a rise too: compare each sample with the "
-                     "smallest value BEFORE it (a running minimum, np.minimum.accumulate), not only with the "
-                     "previous sample.",
+                hint="A slow creep made of many small steps is a rise too: compare each sample with every "
+                     "EARLIER sample, not only with the previous one (the definition above the exercise).",
                 wrong=_lr_consecutive),
         Mistake(name="end points only",
                 hint="V_CL(end) - V_CL(start) misses a rise in the middle of the run: look at every sample "
-                     "against the smallest value before it.",
+                     "against the samples before it.",
                 wrong=_lr_end_points),
         Mistake(name="missing 1/2",
-                hint="Both energies in V_CL carry a factor 1/2.",
+                hint="Your values are twice V_CL: check the energies of section 2.",
                 wrong=_lr_no_half),
     ],
-    hint="Evaluate V_CL at every sample (your v_cl of 02.2, or impedlib.energy.pd_gravity_lyapunov), then for "
-         "each sample subtract the smallest value seen up to it; return the largest of these differences, a "
-         "float in J (0 when V_CL never rises).",
+    hint="Evaluate V_CL at every sample (your v_cl of 02.2, or impedlib.energy.pd_gravity_lyapunov), then apply "
+         "the definition of Delta_max above the exercise; return a float in J (0 when V_CL never rises). It must "
+         "work for any number of joints.",
 )
 
 
