@@ -30,10 +30,10 @@ _EXPORTS = {
     "GainError": "errors",
     "SingularConfigurationError": "errors",
     "SimulationDivergedError": "errors",
-    # dynamics
-    "wrap_angle": "dynamics",
-    "PointMass": "dynamics",
-    "PlanarArm": "dynamics",
+    # plants
+    "wrap_angle": "plants",
+    "PointMass": "plants",
+    "PlanarArm": "plants",
     # simulation
     "simulate": "simulation",
     "Trajectory": "simulation",
@@ -63,7 +63,7 @@ _EXPORTS = {
 }
 
 _SUBMODULES = {
-    "errors", "dynamics", "simulation", "references", "controllers", "environments", "energy",
+    "errors", "plants", "dynamics", "simulation", "references", "controllers", "environments", "energy",
     "frequency", "plotting", "grading", "course", "cli",
 }
 

@@ -9,7 +9,9 @@
 
 from __future__ import annotations
 
-from ..dynamics import PlanarArm, PointMass, wrap_angle
+from .angles import wrap_angle
+from .planar_arm import PlanarArm
+from .point_mass import PointMass
 from .task_space import (
     TaskTerms,
     check_regular,
