@@ -1,9 +1,9 @@
-"""Figures for the course: time responses, phase portraits, Lyapunov decrease, contact forces, arm drawings,
-animations that play without ffmpeg, and Bode comparisons.
+"""Figures for the course: phase portraits, Lyapunov decrease, contact forces, arm drawings and Bode plots.
 
-Every helper takes ``ax=None`` (a new figure is created when None), returns the axes it drew into (or the
-animation), labels its axes with units (rad, rad/s, N m, N, m, J, s) and never calls ``plt.show()``.
-Signs and frames follow the project's conventions: ``f_int`` is the force the environment applies on the robot.
+Every helper takes ``ax=None`` (a new figure is created when None), returns the axes it drew into (for
+:func:`plot_bode`, python-control's :class:`control.ControlPlot`), labels its axes with units (rad, rad/s,
+N, m, J, s, rad/s) and never calls ``plt.show()``. Signs and frames follow the project's conventions:
+``f_int`` is the force the environment applies on the robot.
 
 Examples
 --------
@@ -17,42 +17,22 @@ Examples
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-
+import control as ct
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib import animation as mpl_animation
 from matplotlib.patches import Circle
 
 from ._validation import as_finite_array
 from .errors import ParameterError, ShapeError
+from .plants import wrap_angle
 
 __all__ = [
-    "plot_time_response",
     "plot_phase_portrait",
-    "plot_vector_field",
     "plot_lyapunov",
     "plot_force_penetration",
     "plot_arm",
-    "animate_trajectory",
-    "animation_html",
-    "plot_bode_compare",
+    "plot_bode",
 ]
-
-# quantity -> (label for an arm, unit for an arm, label for a point mass, unit for a point mass, component name)
-_QUANTITIES = {
-    "q": ("Joint angle", "rad", "Position", "m", "q"),
-    "qd": ("Joint velocity", "rad/s", "Velocity", "m/s", "qd"),
-    "qdd": ("Joint acceleration", "rad/s^2", "Acceleration", "m/s^2", "qdd"),
-    "tau": ("Joint torque", "N m", "Control force", "N", "tau"),
-    "f_int": ("Interaction force on the robot", "N", "Interaction force on the robot", "N", "f"),
-    "x": ("End-effector position", "m", "Position", "m", "x"),
-    "xd": ("End-effector velocity", "m/s", "Velocity", "m/s", "xd"),
-    "energy": ("Total energy", "J", "Total energy", "J", "E"),
-    "kinetic": ("Kinetic energy", "J", "Kinetic energy", "J", "T"),
-    "potential": ("Potential energy", "J", "Potential energy", "J", "U"),
-}
-_TASK_AXES = ("x", "y", "z")
 
 
 def _axes(ax):
@@ -64,70 +44,6 @@ def _axes(ax):
 def _is_angular(obj, default: bool = True) -> bool:
     plant = getattr(obj, "plant", None)
     return bool(getattr(plant, "is_angular", default))
-
-
-def plot_time_response(traj, quantity: str = "q", ax=None, *, components: Sequence[int] | None = None,
-                       units: str | None = None, **line_kw):
-    """Plot one field of a Trajectory against time, one line per component.
-
-    Parameters
-    ----------
-    traj : impedlib.simulation.Trajectory
-        Anything with ``t`` (N,) and the field ``quantity`` of shape (N,) or (N, k).
-    quantity : {"q", "qd", "qdd", "tau", "f_int", "x", "xd", "energy", "kinetic", "potential"}
-        Units: rad, rad/s, rad/s^2, N m for an arm (m, m/s, m/s^2, N for a point mass: ``traj.plant.is_angular``
-        decides), N for f_int (force of the environment on the robot), m and m/s for x and xd, J for energies.
-    ax : matplotlib.axes.Axes, optional
-    components : sequence of int, optional
-        Which columns to draw (default all).
-    units : str, optional
-        Override the unit shown in the y label.
-    **line_kw
-        Passed to ``ax.plot``.
-
-    Returns
-    -------
-    matplotlib.axes.Axes
-
-    Examples
-    --------
-    >>> from types import SimpleNamespace
-    >>> tr = SimpleNamespace(t=np.linspace(0, 1, 5), q=np.zeros((5, 2)))
-    >>> ax = plot_time_response(tr, "q")
-    >>> ax.get_ylabel(), len(ax.get_lines())
-    ('Joint angle (rad)', 2)
-    """
-    if quantity not in _QUANTITIES:
-        raise ParameterError(f"quantity must be one of {sorted(_QUANTITIES)}, got {quantity!r}")
-    t = as_finite_array(traj.t, "traj.t")
-    data = np.asarray(getattr(traj, quantity), dtype=float)
-    if data.ndim == 1:
-        data = data[:, None]
-    if data.ndim != 2 or data.shape[0] != t.shape[0]:
-        raise ShapeError(f"traj.{quantity} must have shape (N,) or (N, k) with N = len(t) = {t.shape[0]}, "
-                         f"got {data.shape}")
-    arm_label, arm_unit, pm_label, pm_unit, short = _QUANTITIES[quantity]
-    angular = _is_angular(traj)
-    label, unit = (arm_label, arm_unit) if angular else (pm_label, pm_unit)
-    unit = units or unit
-    cols = range(data.shape[1]) if components is None else list(components)
-    ax = _axes(ax)
-    task = quantity in ("x", "xd", "f_int")
-    for j in cols:
-        if not 0 <= j < data.shape[1]:
-            raise ParameterError(f"components: index {j} is out of range for {data.shape[1]} columns")
-        if data.shape[1] == 1:
-            name = short
-        elif task:
-            name = f"{short}_{_TASK_AXES[j]}" if j < 3 else f"{short}_{j + 1}"
-        else:
-            name = f"{short}_{j + 1}"
-        ax.plot(t, data[:, j], label=name, **line_kw)
-    ax.set_xlabel("Time (s)")
-    ax.set_ylabel(f"{label} ({unit})")
-    if data.shape[1] > 1:
-        ax.legend(loc="best")
-    return ax
 
 
 def _phase_curves(data, joint: int) -> tuple[list[np.ndarray], bool | None]:
@@ -158,7 +74,15 @@ def _phase_curves(data, joint: int) -> tuple[list[np.ndarray], bool | None]:
     return arrs, None
 
 
-def plot_phase_portrait(data, joint: int = 0, ax=None, *, mark_start: bool = True,
+def _break_at_seam(curve: np.ndarray) -> np.ndarray:
+    """Positions wrapped to (-pi, pi], with NaN inserted where a curve jumps across the seam at +-pi."""
+    out = curve.copy()
+    out[:, 0] = wrap_angle(out[:, 0])
+    jump = np.flatnonzero(np.abs(np.diff(out[:, 0])) > np.pi) + 1
+    return np.insert(out, jump, np.nan, axis=0)
+
+
+def plot_phase_portrait(data, joint: int = 0, ax=None, *, mark_start: bool = True, wrap: bool = False,
                         units: tuple[str, str] | None = None, color=None, **line_kw):
     """Phase portrait (velocity against position) of one joint over a batch of trajectories.
 
@@ -171,10 +95,15 @@ def plot_phase_portrait(data, joint: int = 0, ax=None, *, mark_start: bool = Tru
     ax : matplotlib.axes.Axes, optional
     mark_start : bool
         Mark every initial state with a dot (one extra line artist holding all of them).
+    wrap : bool
+        Wrap the positions to (-pi, pi] (angles on the circle) and break each curve where it crosses the
+        seam at +-pi, so no line is drawn across the figure.
     units : (str, str), optional
         Units of position and velocity; default rad, rad/s (m, m/s for a point-mass trajectory).
     color : optional
         One colour for all curves (default: matplotlib's cycle).
+    **line_kw
+        Passed to ``ax.plot`` for every curve.
 
     Returns
     -------
@@ -189,8 +118,14 @@ def plot_phase_portrait(data, joint: int = 0, ax=None, *, mark_start: bool = Tru
     >>> ax = plot_phase_portrait(batch)
     >>> len(ax.get_lines()), ax.get_xlabel()
     (3, 'q_1 (rad)')
+    >>> spin = np.column_stack([np.linspace(0.0, 10.0, 50), np.ones(50)])    # 10 rad at 1 rad/s
+    >>> x = plot_phase_portrait(spin, wrap=True).get_lines()[0].get_xdata()
+    >>> int(np.isnan(x).sum()), bool(np.nanmax(np.abs(x)) <= np.pi)       # broken at the seam twice
+    (2, True)
     """
     curves, angular = _phase_curves(data, joint)
+    if wrap:
+        curves = [_break_at_seam(c) for c in curves]
     if units is None:
         units = ("rad", "rad/s") if angular in (None, True) else ("m", "m/s")
     ax = _axes(ax)
@@ -206,61 +141,6 @@ def plot_phase_portrait(data, joint: int = 0, ax=None, *, mark_start: bool = Tru
     sym = "q" if units[0] == "rad" else "x"
     ax.set_xlabel(f"{sym}_{joint + 1} ({units[0]})")
     ax.set_ylabel(f"d{sym}_{joint + 1}/dt ({units[1]})")
-    return ax
-
-
-def plot_vector_field(field: Callable, xlim: Sequence[float], ylim: Sequence[float], ax=None, *, n: int = 21,
-                      kind: str = "stream", units: tuple[str, str] = ("rad", "rad/s"), **kw):
-    """Draw the vector field of a planar (position, velocity) system as a streamplot or quiver.
-
-    Parameters
-    ----------
-    field : callable
-        ``field(q, qd) -> (qd_dot, qdd)`` evaluated on 2-D grids (must broadcast). For a joint slice of an
-        n-link arm, wrap the closed loop so the other joints are held fixed.
-    xlim, ylim : (float, float)
-        Position and velocity ranges.
-    n : int
-        Grid points per axis.
-    kind : {"stream", "quiver"}
-    units : (str, str)
-        Units of position and velocity for the axis labels.
-
-    Returns
-    -------
-    matplotlib.axes.Axes
-
-    Examples
-    --------
-    >>> ax = plot_vector_field(lambda q, qd: (qd, -4.0 * q - 0.5 * qd), (-1, 1), (-2, 2), kind="quiver")
-    >>> len(ax.collections)
-    1
-    """
-    if kind not in ("stream", "quiver"):
-        raise ParameterError(f"kind must be 'stream' or 'quiver', got {kind!r}")
-    if not callable(field):
-        raise ParameterError("field must be a callable field(q, qd) -> (qd_dot, qdd)")
-    xlim = as_finite_array(xlim, "xlim")
-    ylim = as_finite_array(ylim, "ylim")
-    if xlim.shape != (2,) or ylim.shape != (2,) or xlim[0] >= xlim[1] or ylim[0] >= ylim[1]:
-        raise ParameterError("xlim and ylim must be increasing pairs (low, high)")
-    if int(n) < 2:
-        raise ParameterError(f"n must be at least 2, got {n}")
-    Q, QD = np.meshgrid(np.linspace(*xlim, int(n)), np.linspace(*ylim, int(n)))
-    U, V = field(Q, QD)
-    U = np.broadcast_to(np.asarray(U, dtype=float), Q.shape)
-    V = np.broadcast_to(np.asarray(V, dtype=float), Q.shape)
-    ax = _axes(ax)
-    if kind == "stream":
-        kw.setdefault("density", 1.0)
-        kw.setdefault("color", "0.5")
-        ax.streamplot(Q, QD, U, V, **kw)
-    else:
-        ax.quiver(Q, QD, U, V, **kw)
-    ax.set_xlim(*xlim)
-    ax.set_ylim(*ylim)
-    ax.set_xlabel(f"position ({units[0]})")
-    ax.set_ylabel(f"velocity ({units[1]})")
     return ax
 
 
@@ -464,135 +344,80 @@ def plot_arm(arm, q, ax=None, *, wall=None, crank=None, target=None, color="C0",
     return ax
 
 
-def animate_trajectory(traj, arm=None, *, max_frames: int = 60, ax=None, trace: bool = True, wall=None,
-                       crank=None, interval: float | None = None, close: bool = True):
-    """Animate an arm Trajectory as a matplotlib FuncAnimation (subsampled to at most ``max_frames``).
+def plot_bode(systems, omega=None, ax=None, *, dB: bool = True, units: str | None = None,
+              title: str | None = None, **kwargs) -> ct.ControlPlot:
+    """Bode plot of one or several SISO systems (python-control's :func:`control.bode_plot`), labelled in units.
 
-    Play it in JupyterLab or a static HTML page with :func:`animation_html` (the JavaScript player of
-    ``to_jshtml``: no ffmpeg needed).
+    The one Bode function of the library: magnitude in dB (or absolute on a log axis), phase in degrees,
+    frequency in rad/s. Use it to overlay, say, the port impedance under PD and under impedance control.
 
     Parameters
     ----------
-    traj : Trajectory
-        Needs ``t`` (N,) and ``q`` (N, n).
-    arm : PlanarArm, optional
-        Defaults to ``traj.plant``; needs ``joint_positions``.
-    max_frames : int
-        Frames are evenly spaced samples, at most this many (keep it small: each frame is a PNG).
-    trace : bool
-        Draw the end effector's path so far.
-    wall, crank : optional
-        Environment geometry, as in :func:`plot_arm`.
-    interval : float, optional
-        Delay between frames (ms); default: real time.
-    close : bool
-        Close the figure this function created (not a given ``ax``'s) after building the animation, so a
-        notebook shows only the player.
-
-    Returns
-    -------
-    matplotlib.animation.FuncAnimation
-
-    Examples
-    --------
-    >>> from types import SimpleNamespace
-    >>> arm = SimpleNamespace(joint_positions=lambda q: np.array([[0, 0], [np.cos(q[0]), np.sin(q[0])]]))
-    >>> tr = SimpleNamespace(t=np.linspace(0, 1, 100), q=np.linspace(0, 1, 100)[:, None])
-    >>> anim = animate_trajectory(tr, arm, max_frames=10)
-    >>> "<script" in animation_html(anim)
-    True
-    """
-    arm = arm if arm is not None else getattr(traj, "plant", None)
-    if arm is None or not hasattr(arm, "joint_positions"):
-        raise ParameterError("animate_trajectory needs an arm with joint_positions(q) (or traj.plant)")
-    if int(max_frames) < 1:
-        raise ParameterError(f"max_frames must be at least 1, got {max_frames}")
-    t = as_finite_array(traj.t, "traj.t")
-    q = np.asarray(traj.q, dtype=float)
-    if q.ndim == 1:
-        q = q[:, None]
-    if q.shape[0] != t.shape[0] or t.size == 0:
-        raise ShapeError(f"traj.q must have one row per sample (len(t) = {t.shape[0]}), got {q.shape}")
-    idx = np.unique(np.linspace(0, t.size - 1, min(t.size, int(max_frames))).round().astype(int))
-    frames = np.array([_joint_points(arm, q[i]) for i in idx])       # (F, n + 1, 2)
-    tips = frames[:, -1, :]
-    own_figure = ax is None
-    if own_figure:
-        fig, ax = plt.subplots(figsize=(4.5, 4.5))
-    else:
-        fig = ax.figure
-    reach = _reach(arm, frames[0])
-    _draw_environment(ax, reach, wall, crank)
-    lim = 1.15 * reach
-    base = frames[0, 0]
-    ax.set_xlim(base[0] - lim, base[0] + lim)
-    ax.set_ylim(base[1] - lim, base[1] + lim)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    (links,) = ax.plot([], [], "-o", color="C0", linewidth=3, markersize=6, markerfacecolor="white")
-    ax.plot([base[0]], [base[1]], marker="s", color="k", markersize=9, linestyle="none")
-    (path,) = ax.plot([], [], color="C3", linewidth=1, alpha=0.7)
-    label = ax.text(0.02, 0.95, "", transform=ax.transAxes, va="top")
-
-    def update(k):
-        links.set_data(frames[k, :, 0], frames[k, :, 1])
-        if trace:
-            path.set_data(tips[: k + 1, 0], tips[: k + 1, 1])
-        label.set_text(f"t = {t[idx[k]]:.2f} s")
-        return links, path, label
-
-    if interval is None:
-        span = float(t[idx[-1]] - t[idx[0]])
-        interval = 1000.0 * span / max(len(idx) - 1, 1) if span > 0 else 100.0
-    anim = mpl_animation.FuncAnimation(fig, update, frames=len(idx), interval=interval, blit=False,
-                                       init_func=lambda: update(0))
-    if close and own_figure:
-        plt.close(fig)
-    return anim
-
-
-def animation_html(anim, *, default_mode: str = "once", embed_limit_mb: float = 50.0) -> str:
-    """HTML (with matplotlib's JavaScript player and the frames embedded) for an animation.
-
-    Works in JupyterLab (``IPython.display.HTML(animation_html(anim))``) and in a static HTML page; it
-    uses ``Animation.to_jshtml`` (PNG frames in base64), so no ffmpeg is needed.
-
-    Examples
-    --------
-    >>> from types import SimpleNamespace
-    >>> arm = SimpleNamespace(joint_positions=lambda q: np.array([[0, 0], [np.cos(q[0]), np.sin(q[0])]]))
-    >>> tr = SimpleNamespace(t=np.linspace(0, 1, 5), q=np.linspace(0, 1, 5)[:, None])
-    >>> html = animation_html(animate_trajectory(tr, arm))
-    >>> "<img" in html and "anim" in html
-    True
-    """
-    if not isinstance(anim, mpl_animation.Animation):
-        raise ParameterError(f"anim must be a matplotlib Animation, got {type(anim).__name__}")
-    if default_mode not in ("loop", "once", "reflect"):
-        raise ParameterError(f"default_mode must be 'loop', 'once' or 'reflect', got {default_mode!r}")
-    with plt.rc_context({"animation.embed_limit": float(embed_limit_mb)}):
-        return anim.to_jshtml(default_mode=default_mode)
-
-
-def plot_bode_compare(systems, omega=None, ax=None, *, units: str | None = None, title: str | None = None):
-    """Overlay the Bode plots of several systems (e.g. the port impedance under PD and under impedance control).
-
-    A thin wrapper around :func:`impedlib.frequency.bode` (python-control's ``bode_plot``): magnitude in dB,
-    phase in degrees, frequency in rad/s.
+    systems : control.TransferFunction or list of them
+        Systems to overlay (each one's ``name`` becomes its legend label unless ``label=`` is given).
+    omega : array_like, optional
+        Frequencies in rad/s, positive, at least two (python-control picks a range if None).
+    ax : array of two matplotlib Axes, optional
+        Magnitude and phase axes to draw into (shape (2,) or (2, 1)); a new figure if None.
+    dB : bool
+        Magnitude in dB (default) or as an absolute value on a log axis.
+    units : str, optional
+        Units of the magnitude, e.g. ``"m/N"``; the label becomes ``"Magnitude (dB re 1 m/N)"``.
+    title : str, optional
+        Figure title (default: "Bode plot: " and the systems' names).
+    **kwargs
+        Passed on to :func:`control.bode_plot` (for example ``label=[...]``, ``plot_phase=False``).
 
     Returns
     -------
     control.ControlPlot
+        ``.axes`` is a (2, 1) array (magnitude, phase) for SISO systems; ``.lines``, ``.figure``.
+        Labels: "Magnitude (dB ...)", "Phase (deg)", "Frequency (rad/s)".
+
+    Raises
+    ------
+    ParameterError
+        No system, a system that is not a python-control LTI object, or a bad ``omega``.
 
     Examples
     --------
-    >>> from impedlib import frequency as fr
-    >>> cplt = plot_bode_compare([fr.controller_port_impedance("pd", 2.0, 1e4, 50.0),
-    ...                           fr.controller_port_impedance("impedance", 2.0, 200.0, 30.0)], units="N s/m")
-    >>> cplt.axes[0, 0].get_ylabel()
-    'Magnitude (dB re 1 N s/m)'
+    >>> from impedlib.frequency import admittance
+    >>> cplt = plot_bode([admittance(1, 0.4, 4), admittance(1, 2.0, 4, name="Y_damped")], units="m/N")
+    >>> [a.get_ylabel() for a in cplt.axes[:, 0]]
+    ['Magnitude (dB re 1 m/N)', 'Phase (deg)']
     """
-    from . import frequency
-
-    return frequency.bode(systems, omega, ax=ax, units=units, title=title)
+    if isinstance(systems, (ct.TransferFunction, ct.StateSpace)):
+        systems = [systems]
+    systems = list(systems)
+    if not systems:
+        raise ParameterError("plot_bode needs at least one system")
+    for i, sys in enumerate(systems):
+        if not isinstance(sys, (ct.TransferFunction, ct.StateSpace)):
+            raise ParameterError(f"systems[{i}] must be a control.TransferFunction, got {type(sys).__name__}")
+    if omega is not None:
+        omega = as_finite_array(omega, "omega")
+        if omega.ndim != 1 or omega.size < 2 or np.any(omega <= 0):
+            raise ParameterError("omega must be a 1-D array of at least two positive frequencies (rad/s)")
+    if ax is not None:
+        ax = np.asarray(ax, dtype=object)
+        if ax.ndim == 1:
+            ax = ax.reshape(-1, 1)
+    if title is None:
+        title = "Bode plot: " + ", ".join(s.name for s in systems)
+    cplt = ct.bode_plot(systems, omega, dB=dB, deg=True, ax=ax, title=title, **kwargs)
+    axes = np.asarray(cplt.axes)
+    if dB:
+        mag_label = f"Magnitude (dB re 1 {units})" if units else "Magnitude (dB)"
+    else:
+        mag_label = f"Magnitude ({units})" if units else "Magnitude"
+    plot_phase = kwargs.get("plot_phase", True) is not False
+    plot_mag = kwargs.get("plot_magnitude", True) is not False
+    for row in range(axes.shape[0]):
+        if plot_mag and plot_phase:
+            label = mag_label if row % 2 == 0 else "Phase (deg)"
+        else:
+            label = mag_label if plot_mag else "Phase (deg)"
+        axes[row, 0].set_ylabel(label)
+    for col in range(axes.shape[1]):
+        axes[-1, col].set_xlabel("Frequency (rad/s)")
+    return cplt

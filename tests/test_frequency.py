@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 
 from impedlib import errors as dyn_errors  # noqa: E402
 from impedlib import frequency as fr  # noqa: E402
@@ -539,36 +538,6 @@ def test_task_port_impedance_with_planar_arm():
     assert complex(Zs[0, 1](s)) == 0 and complex(Zs[0, 0](s)) == pytest.approx(0.5 * s + 40 + 300 / s)
 
 
-# --------------------------------------------------------------------------------------------- bode
-def test_bode_returns_controlplot_with_unit_labels():
-    systems = [fr.admittance(1.0, 0.4, 4.0), fr.admittance(1.0, 2.0, 4.0, name="Y_damped")]
-    cplt = fr.bode(systems, np.logspace(-1, 2, 50), units="m/N")
-    assert isinstance(cplt, ct.ControlPlot)
-    assert cplt.axes.shape == (2, 1)
-    assert cplt.axes[0, 0].get_ylabel() == "Magnitude (dB re 1 m/N)"
-    assert cplt.axes[1, 0].get_ylabel() == "Phase (deg)"
-    assert cplt.axes[1, 0].get_xlabel() == "Frequency (rad/s)"
-    assert len(cplt.lines[0, 0]) == 2
-    # the plotted magnitude is 20 log10 |Y| on the given grid
-    x, y = cplt.lines[0, 0][0].get_data()
-    np.testing.assert_allclose(y, 20 * np.log10(np.abs(fr.phasor(systems[0], x))), rtol=1e-9)
-    plt.close(cplt.figure)
-
-
-def test_bode_into_given_axes_and_errors():
-    fig, axs = plt.subplots(2, 1)
-    cplt = fr.bode(fr.impedance(1, 1, 1), ax=axs, dB=False)
-    assert cplt.figure is fig and cplt.axes[0, 0] is axs[0]
-    assert axs[0].get_ylabel() == "Magnitude" and axs[1].get_xlabel() == "Frequency (rad/s)"
-    plt.close(fig)
-    with pytest.raises(ParameterError, match="omega"):
-        fr.bode(fr.impedance(1, 1, 1), omega=[-1.0, 1.0])
-    with pytest.raises(ParameterError, match="systems"):
-        fr.bode(["Y"])
-    with pytest.raises(ParameterError):
-        fr.bode([])
-
-
 def test_phase_at_an_imaginary_axis_pole_is_the_limit_from_above():
     # F14: the phase at a pole used to be reported as 0 deg (numpy.angle(inf))
     # m s + k/s at omega -> 0+: -j k/omega dominates -> -90 deg
@@ -579,3 +548,53 @@ def test_phase_at_an_imaginary_axis_pole_is_the_limit_from_above():
     # 1/s^2 at 0+: 1/(j w)^2 = -1/w^2 -> 180 deg; an LC tank s/(s^2 + 1) just above w = 1: -j/(2 dw) -> -90
     assert fr.magnitude_phase(ct.tf([1.0], [1.0, 0.0, 0.0]), 0.0)[1] == pytest.approx(180.0)
     assert fr.magnitude_phase(ct.tf([1.0, 0.0], [1.0, 0.0, 1.0]), 1.0, deg=False)[1] == pytest.approx(-np.pi / 2)
+
+
+# ------------------------------------------------------------- issue 14: statements that must stay true
+def test_interaction_port_fast_inertia_shaping_is_passive_once_physical_damping_is_large_enough():
+    # Re Z(j inf) = b - m (m/M_d - 1)/tau_a: 450 - 2 (2 - 1)/0.005 = 50 N s/m with b = 450, -100 with b = 300
+    m, M_d, tau = 2.0, 1.0, 0.005
+    for b, passive in ((0.0, False), (300.0, False), (450.0, True)):
+        Z = fr.interaction_port(m, K=100.0, B=10.0, b=b, M_d=M_d, tau_a=tau)
+        r = fr.is_positive_real(Z)
+        assert bool(r) is passive, (b, r.reason)
+        # the real part far above every corner frequency approaches the stated limit
+        w = 1e6 / tau
+        assert fr.phasor(Z, w).real == pytest.approx(b - m * (m / M_d - 1.0) / tau, rel=1e-4, abs=1e-3)
+    # with b = 0 every lag breaks passivity (the Colgate-Hogan statement), however short
+    for tau_a in (1e-2, 1e-4):
+        assert not fr.is_positive_real(fr.interaction_port(m, K=100.0, B=10.0, M_d=M_d, tau_a=tau_a))
+    # and the docstring says so with its condition
+    doc = fr.interaction_port.__doc__
+    assert "Re Z(j inf) = b - m (m / M_d - 1) / tau_a" in doc and "b = 450 N s/m" in doc
+
+
+def test_right_half_plane_pole_zero_cancellation_is_reported_not_hidden():
+    # (s - 1)(s + 1) / ((s - 1)(s + 2)): the port looks like (s + 1)/(s + 2), which is positive real, but
+    # the cancelled pole s = 1 is an unstable mode
+    Z = ct.tf(np.polymul([1.0, -1.0], [1.0, 1.0]), np.polymul([1.0, -1.0], [1.0, 2.0]), name="Z_hidden")
+    assert fr.is_positive_real(ct.tf([1.0, 1.0], [1.0, 2.0], name="Z_seen"))        # what it looks like
+    r = fr.is_positive_real(Z)
+    assert not r
+    np.testing.assert_allclose(r.cancelled, [1.0], atol=1e-9)
+    assert "(s - 1)" in r.reason and "hidden unstable mode" in r.reason
+    c = fr.coupled_stability(Z, (1.0, 1.0, 10.0))
+    assert not c
+    np.testing.assert_allclose(c.cancelled, [1.0], atol=1e-9)
+    assert "hidden mode s = 1" in c.reason
+    assert np.all(c.poles.real < 0)       # the characteristic polynomial alone would have said "stable"
+    # the environment's own cancellation counts too
+    assert not fr.coupled_stability(fr.impedance(1.0, 2.0, 100.0), Z)
+
+
+def test_stable_pole_zero_cancellation_is_reported_and_keeps_the_verdict():
+    Z = ct.tf(np.polymul([1.0, 1.0], [1.0, 2.0]), np.polymul([1.0, 1.0], [1.0, 3.0]), name="Z_lhp")
+    r = fr.is_positive_real(Z)
+    assert r and "(s + 1)" in r.reason
+    np.testing.assert_allclose(r.cancelled, [-1.0], atol=1e-9)
+    c = fr.coupled_stability(Z, (1.0, 1.0, 10.0))
+    assert c and "(s + 1)" in c.reason
+    # a requested margin beyond the hidden mode's decay rate is not met
+    assert not fr.coupled_stability(Z, (1.0, 1.0, 10.0), margin=1.5)
+    # no cancellation: nothing reported
+    assert fr.is_positive_real(fr.impedance(1.0, 0.5, 10.0)).cancelled.size == 0

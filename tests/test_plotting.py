@@ -1,20 +1,20 @@
-"""Tests of impedlib.plotting: labels with units, artist counts, animation HTML without ffmpeg."""
+"""Tests of impedlib.plotting: labels with units, artist counts, the data drawn, the one Bode function."""
 
 from __future__ import annotations
 
 import re
-import shutil
 from types import SimpleNamespace
 
+import control as ct
 import matplotlib
 import numpy as np
 import pytest
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib import animation as mpl_animation  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
+from impedlib import frequency as fr  # noqa: E402
 from impedlib import plotting as pl  # noqa: E402
 from impedlib.errors import ParameterError, ShapeError  # noqa: E402
 
@@ -56,36 +56,6 @@ def _labels_have_units(ax):
     assert UNIT.search(ax.get_ylabel()), ax.get_ylabel()
 
 
-@pytest.mark.parametrize("quantity,unit", [("q", "rad"), ("qd", "rad/s"), ("tau", "N m"), ("f_int", "N"),
-                                           ("x", "m"), ("xd", "m/s"), ("energy", "J"), ("kinetic", "J")])
-def test_time_response_units_and_lines(quantity, unit):
-    tr = fake_traj()
-    ax = pl.plot_time_response(tr, quantity)
-    _labels_have_units(ax)
-    assert ax.get_xlabel() == "Time (s)"
-    assert ax.get_ylabel().endswith(f"({unit})")
-    expected = 1 if np.ndim(getattr(tr, quantity)) == 1 else 2
-    assert len(ax.get_lines()) == expected
-    np.testing.assert_array_equal(ax.get_lines()[0].get_xdata(), tr.t)
-
-
-def test_time_response_point_mass_units_components_and_given_axes():
-    tr = fake_traj(angular=False)
-    fig, ax0 = plt.subplots()
-    ax = pl.plot_time_response(tr, "q", ax=ax0, components=[1], units=None)
-    assert ax is ax0 and ax.get_ylabel() == "Position (m)"
-    assert len(ax.get_lines()) == 1
-    np.testing.assert_array_equal(ax.get_lines()[0].get_ydata(), tr.q[:, 1])
-    assert pl.plot_time_response(tr, "tau").get_ylabel() == "Control force (N)"
-    with pytest.raises(ParameterError, match="quantity"):
-        pl.plot_time_response(tr, "theta")
-    with pytest.raises(ParameterError, match="components"):
-        pl.plot_time_response(tr, "q", components=[5])
-    bad = SimpleNamespace(t=np.arange(3.0), q=np.zeros((4, 2)))
-    with pytest.raises(ShapeError, match="traj.q"):
-        pl.plot_time_response(bad, "q")
-
-
 def test_phase_portrait_batch_of_trajectories_and_arrays():
     trs = [fake_traj(), fake_traj(30)]
     ax = pl.plot_phase_portrait(trs, joint=1)
@@ -104,27 +74,6 @@ def test_phase_portrait_batch_of_trajectories_and_arrays():
         pl.plot_phase_portrait(np.zeros((10, 3)))
     with pytest.raises(ParameterError, match="joint"):
         pl.plot_phase_portrait(trs, joint=4)
-
-
-@pytest.mark.parametrize("kind", ["stream", "quiver"])
-def test_vector_field(kind):
-    ax = pl.plot_vector_field(lambda q, qd: (qd, -4.0 * q - 0.5 * qd), (-1, 1), (-2, 2), kind=kind, n=9)
-    _labels_have_units(ax)
-    assert len(ax.collections) >= 1
-    assert ax.get_xlim() == (-1.0, 1.0)
-    with pytest.raises(ParameterError, match="kind"):
-        pl.plot_vector_field(lambda q, qd: (qd, q), (-1, 1), (-1, 1), kind="arrows")
-    with pytest.raises(ParameterError, match="xlim"):
-        pl.plot_vector_field(lambda q, qd: (qd, q), (1, -1), (-1, 1))
-
-
-def test_vector_field_quiver_values():
-    ax = pl.plot_vector_field(lambda q, qd: (qd, -q), (-1, 1), (-1, 1), kind="quiver", n=3)
-    quiv = ax.collections[0]
-    assert quiv.U.size == 9
-    np.testing.assert_allclose(np.ravel(quiv.V), -np.tile([-1.0, 0.0, 1.0], 3))   # V = -q, q varies along x
-    # the field at (q, qd) = (1, -1) is (qd, -q) = (-1, -1): bottom-right grid node
-    assert (quiv.U[2], quiv.V[2]) == (-1.0, -1.0)
 
 
 def test_lyapunov_marks_increases():
@@ -176,36 +125,6 @@ def test_plot_arm_fake_arm_with_wall_crank_target():
         pl.plot_arm(arm, q, target=[1, 2, 3])
 
 
-def test_animation_html_has_js_player_without_ffmpeg(monkeypatch):
-    # make sure no movie writer could be used: ffmpeg is hidden from PATH
-    monkeypatch.setenv("PATH", "/nonexistent")
-    assert shutil.which("ffmpeg") is None
-    tr = fake_traj(200)
-    anim = pl.animate_trajectory(tr, FakeArm(), max_frames=12)
-    assert isinstance(anim, mpl_animation.FuncAnimation)
-    html = pl.animation_html(anim)
-    assert "<script" in html and "anim" in html
-    assert html.count("data:image/png;base64") == 12        # one embedded PNG per (subsampled) frame
-    ax = anim._fig.axes[0]
-    _labels_have_units(ax)
-    with pytest.raises(ParameterError, match="anim"):
-        pl.animation_html("movie")
-    with pytest.raises(ParameterError, match="joint_positions"):
-        pl.animate_trajectory(SimpleNamespace(t=tr.t, q=tr.q))
-
-
-def test_bode_compare_labels():
-    from impedlib import frequency as fr
-
-    cplt = pl.plot_bode_compare([fr.controller_port_impedance("pd", 2.0, 1e4, 50.0),
-                                 fr.controller_port_impedance("impedance", 2.0, 200.0, 30.0)],
-                                np.logspace(-1, 3, 40), units="N s/m")
-    assert cplt.axes[0, 0].get_ylabel() == "Magnitude (dB re 1 N s/m)"
-    assert cplt.axes[1, 0].get_ylabel() == "Phase (deg)"
-    assert cplt.axes[1, 0].get_xlabel() == "Frequency (rad/s)"
-    assert len(cplt.lines[0, 0]) == 2
-
-
 def test_with_real_planar_arm_and_simulation():
     il = pytest.importorskip("impedlib")
     try:
@@ -220,13 +139,62 @@ def test_with_real_planar_arm_and_simulation():
     # independent forward kinematics of two unit links
     p1 = np.array([np.cos(0.4), np.sin(0.4)])
     np.testing.assert_allclose(links, [[0, 0], p1, p1 + [np.cos(-0.4), np.sin(-0.4)]], atol=1e-12)
-    ax = pl.plot_time_response(tr, "q")
-    assert ax.get_ylabel() == "Joint angle (rad)" and len(ax.get_lines()) == 2
-    assert pl.plot_time_response(tr, "tau").get_ylabel() == "Joint torque (N m)"
-    anim = pl.animate_trajectory(tr, max_frames=8)          # arm taken from traj.plant
-    assert "<script" in pl.animation_html(anim)
+    ax = pl.plot_phase_portrait(tr, joint=1)
+    np.testing.assert_array_equal(ax.get_lines()[0].get_ydata(), tr.qd[:, 1])
     envs = pytest.importorskip("impedlib.environments")
     ax = pl.plot_arm(arm, q, wall=envs.Wall([1.5, 0.0], [-1.0, 0.0], 1e4),
                      crank=envs.Crank([1.0, 0.5], 0.3, 0.01, 0.1))
     assert len(ax.get_lines()) == 5 and len(ax.patches) == 1
     np.testing.assert_allclose(ax.get_lines()[3].get_xdata(), [1.5, 1.5])
+
+
+def test_phase_portrait_wraps_angles_and_breaks_curves_at_the_seam():
+    t = np.linspace(0.0, 4.0, 81)
+    spin = np.column_stack([-2.0 + 2.5 * t, np.full_like(t, 2.5)])      # -2 rad to 8 rad at 2.5 rad/s
+    ax = pl.plot_phase_portrait(spin, wrap=True)
+    x = ax.get_lines()[0].get_xdata()
+    finite = x[np.isfinite(x)]
+    assert np.all(finite > -np.pi) and np.all(finite <= np.pi)
+    # from -2 rad to 8 rad the path crosses the seam once (at pi; 3 pi = 9.4 rad is not reached)
+    assert int(np.isnan(x).sum()) == 1
+    np.testing.assert_allclose(finite, np.angle(np.exp(1j * spin[:, 0])), atol=1e-12)
+    ax2 = pl.plot_phase_portrait(spin)                                    # not wrapped: drawn as given
+    np.testing.assert_array_equal(ax2.get_lines()[0].get_xdata(), spin[:, 0])
+
+
+def test_plot_bode_returns_controlplot_with_unit_labels():
+    systems = [fr.admittance(1.0, 0.4, 4.0), fr.admittance(1.0, 2.0, 4.0, name="Y_damped")]
+    cplt = pl.plot_bode(systems, np.logspace(-1, 2, 50), units="m/N")
+    assert isinstance(cplt, ct.ControlPlot)
+    assert cplt.axes.shape == (2, 1)
+    assert cplt.axes[0, 0].get_ylabel() == "Magnitude (dB re 1 m/N)"
+    assert cplt.axes[1, 0].get_ylabel() == "Phase (deg)"
+    assert cplt.axes[1, 0].get_xlabel() == "Frequency (rad/s)"
+    assert len(cplt.lines[0, 0]) == 2
+    # the plotted magnitude is 20 log10 |Y| on the given grid
+    x, y = cplt.lines[0, 0][0].get_data()
+    np.testing.assert_allclose(y, 20 * np.log10(np.abs(fr.phasor(systems[0], x))), rtol=1e-9)
+    # and the phase that of Y(j omega), in degrees
+    xp, yp = cplt.lines[1, 0][1].get_data()
+    np.testing.assert_allclose(yp, np.degrees(np.angle(fr.phasor(systems[1], xp))), atol=1e-9)
+
+
+def test_plot_bode_port_impedances_labels_and_legend():
+    cplt = pl.plot_bode([fr.controller_port_impedance("pd", 2.0, 1e4, 50.0),
+                         fr.controller_port_impedance("impedance", 2.0, 200.0, 30.0)],
+                        np.logspace(-1, 3, 40), units="N s/m", label=["PD", "impedance"])
+    assert cplt.axes[0, 0].get_ylabel() == "Magnitude (dB re 1 N s/m)"
+    assert [ln.get_label() for ln in cplt.lines[0, 0]] == ["PD", "impedance"]
+
+
+def test_plot_bode_into_given_axes_and_errors():
+    fig, axs = plt.subplots(2, 1)
+    cplt = pl.plot_bode(fr.impedance(1, 1, 1), ax=axs, dB=False)
+    assert cplt.figure is fig and cplt.axes[0, 0] is axs[0]
+    assert axs[0].get_ylabel() == "Magnitude" and axs[1].get_xlabel() == "Frequency (rad/s)"
+    with pytest.raises(ParameterError, match="omega"):
+        pl.plot_bode(fr.impedance(1, 1, 1), omega=[-1.0, 1.0])
+    with pytest.raises(ParameterError, match="systems"):
+        pl.plot_bode(["Y"])
+    with pytest.raises(ParameterError, match="at least one system"):
+        pl.plot_bode([])
