@@ -68,7 +68,6 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
             module = importlib.import_module(module_name)
             add, run = module.add_arguments, module.run
         except (ImportError, AttributeError) as exc:  # optional dependencies missing, or not there yet
-            p.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
             p.set_defaults(_unavailable=f"'impedlib {name}' is unavailable: {type(exc).__name__}: {exc}")
             continue
         add(p)
@@ -98,15 +97,17 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     selected = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(selected)
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if getattr(args, "_unavailable", None):
+        print(args._unavailable, file=sys.stderr)
+        return 2
+    if unknown:
+        parser.error(f"unrecognized arguments: {' '.join(unknown)}")
     if args.version:
         print(__version__)
         return 0
     if args.command is None:
         parser.print_help()
-        return 2
-    if getattr(args, "_unavailable", None):
-        print(args._unavailable, file=sys.stderr)
         return 2
     return int(args._run(args) or 0)
 
