@@ -302,29 +302,53 @@ def test_nbval_ci_pass_fail_and_grade_points(course, tmp_path):
 # --- the plan (pure functions) ---------------------------------------------------------------------------
 
 
-def test_plan_restores_lecture_cells_and_takes_only_exercise_cells():
-    lecture = json.loads(fc._bytes(fc.lecture_notebook()))
+def test_plan_runs_the_submission_as_the_student_left_it():
+    """Every code cell of the submission, edits included, with a grader cell after each check cell."""
     sub = json.loads(fc._bytes(fc._solved()))
     for cell in sub["cells"]:
         if cell["id"] == "setup":
-            cell["source"] = "raise SystemExit('student edit')"
-    plan = _plan.build_plan(lecture, sub, "98")
+            cell["source"] = "import numpy as np  # student edit\nM, B, K = 1.0, 2.0, 4.0"
+    plan = _plan.build_plan(sub, "98", list(IDS))
     kinds = [(s.kind, s.exercise) for s in plan.steps]
-    assert kinds == [("setup", None), ("exercise", "98.1"), ("grader", "98.1"), ("setup", None),
-                     ("exercise", "98.2"), ("grader", "98.2"), ("exercise", "98.3"), ("grader", "98.3"),
-                     ("setup", None)]
-    assert "student edit" not in plan.steps[0].source and "M, B, K" in plan.steps[0].source
+    assert kinds == [("cell", None), ("exercise", "98.1"), ("cell", None), ("grader", "98.1"), ("cell", None),
+                     ("exercise", "98.2"), ("cell", None), ("grader", "98.2"), ("exercise", "98.3"),
+                     ("cell", None), ("grader", "98.3"), ("cell", None)]
+    assert "student edit" in plan.steps[0].source
     assert "return -k" in plan.steps[1].source
+    assert 'check("98.1"' in plan.steps[2].source       # the check cell itself runs, the grader right after
     assert plan.missing == []
 
 
+def test_plan_collects_at_the_last_check_or_exercise_cell():
+    """A deleted check cell: right after the exercise cell; a copy below the check cell: after the copy;
+    a check call in a cell without metadata counts as a check cell."""
+    nb = json.loads(fc._bytes(fc._solved()))
+    cells = [c for c in nb["cells"] if c.get("id") != "check-98-1"]          # 98.1's check cell deleted
+    copy = json.loads(json.dumps(next(c for c in cells if c.get("id") == "ex-98-3")))
+    copy["id"] = "my-copy"
+    cells.append(copy)                                                     # 98.3 copied at the very end
+    bare = {"cell_type": "code", "id": "mine", "metadata": {}, "source": "check('98.2', zeta)"}
+    cells.append(bare)                                                     # a later check call for 98.2
+    nb["cells"] = cells
+    plan = _plan.build_plan(nb, "98", list(IDS))
+    steps = plan.steps
+    after = {s.exercise: steps[k - 1] for k, s in enumerate(steps) if s.kind == "grader"}
+    assert after["98.1"].kind == "exercise" and after["98.1"].exercise == "98.1"
+    assert after["98.3"].index == len(cells) - 2                            # the copy
+    assert after["98.2"].index == len(cells) - 1                            # the bare check call
+    assert sum(s.kind == "grader" for s in steps) == 3
+
+
 def test_plan_rejects_other_lessons_and_unrelated_notebooks():
-    lecture = json.loads(fc._bytes(fc.lecture_notebook()))
     with pytest.raises(_plan.SubmissionError, match="lesson 97"):
-        _plan.build_plan(lecture, {"metadata": {"impedlib": {"lesson": "97"}}, "cells": []}, "98")
+        _plan.build_plan({"metadata": {"impedlib": {"lesson": "97"}}, "cells": []}, "98", list(IDS))
     unrelated = {"metadata": {}, "cells": [{"cell_type": "code", "id": "zzz", "source": "1", "metadata": {}}]}
     with pytest.raises(_plan.SubmissionError, match="does not look like"):
-        _plan.build_plan(lecture, unrelated, "98")
+        _plan.build_plan(unrelated, "98", list(IDS))
+    foreign = {"metadata": {}, "cells": [{"cell_type": "code", "id": "z", "source": "check('97.1', f)",
+                                          "metadata": {}}]}
+    with pytest.raises(_plan.SubmissionError, match="97.1"):
+        _plan.build_plan(foreign, "98", list(IDS))
 
 
 def test_payloads_need_the_nonce_and_exactly_one_set():
@@ -336,8 +360,9 @@ def test_payloads_need_the_nonce_and_exactly_one_set():
 
 
 def test_grader_source_runs_in_a_fresh_namespace():
-    src = _plan.grader_source("98.1", "spring_force", "abc")
+    src = _plan.grader_source("98.1", "spring_force", "abc", inputs=[((1.0, 2.0), {})])
     compile(src, "<grader>", "exec")
+    assert "lessons" not in src and "get_exercise" not in src and "reference" not in src
     assert src.startswith("exec(compile(") and "'__builtins__'" not in src.split("compile(")[0]
 
 
@@ -367,12 +392,14 @@ def test_real_lecture_is_gradable(lecture):
     nb = _plan.parse_notebook(lecture.read_bytes())
     lesson = _plan.notebook_lesson(nb)
     assert lesson == lecture.name[:2]
-    plan = _plan.build_plan(nb, nb, lesson)
+    plan = _plan.build_plan(nb, lesson, _plan.lecture_exercises(nb))
     assert plan.exercises and plan.missing == []
     for ex in plan.exercises:
         assert get_exercise(ex).points > 0
         kinds = [s.kind for s in plan.steps if s.exercise == ex]
         assert kinds == ["exercise", "grader"]
+        k = next(i for i, s in enumerate(plan.steps) if s.kind == "grader" and s.exercise == ex)
+        assert f'check("{ex}"' in plan.steps[k - 1].source.replace("'", '"')   # collected at the check cell
 
 
 def _mistake_source(ex) -> str | None:

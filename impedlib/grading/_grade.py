@@ -1,9 +1,19 @@
 """Grade one submission (private; the batch driver is :mod:`impedlib.grading.runner`).
 
 :func:`grade_submission` reads the file's bytes (it never opens the file for writing), builds the run
-plan from the pristine lecture (:mod:`._plan`), runs it in a fresh resource-limited kernel
-(:mod:`._kernel`) whose working directory is a temporary folder holding only a copy of the submission,
-and judges every exercise in THIS process with :func:`impedlib.grading.judge`.
+plan (:mod:`._plan`: every code cell of the submission as the student left it, a grader cell after each
+exercise's collection point), runs it in a fresh resource-limited kernel (:mod:`._kernel`) whose working
+directory is a temporary folder holding only a copy of the submission, and judges every exercise in THIS
+process with :func:`impedlib.grading.judge`.
+
+What crosses into the kernel is only the case INPUTS (pickled by this process into the grader cell);
+what comes back is only the answer's outputs (JSON, decoded with bounds by :mod:`._encode`). The cases
+are the exercise's fixed ones plus fresh ones drawn with a seed chosen per grading run
+(:func:`secrets.randbits`, or ``GradeConfig.seed`` to replay a run) and recorded in the report as
+``"seed"``. The kernel runs with :data:`impedlib.grading.registry.GRADING_KERNEL_ENV` set, so a
+student's ``check`` call prints that it is not available and the specs are not loaded there (the
+sandbox also masks :func:`impedlib.grading._plan.secret_paths`). An answer that uses a library shortcut
+of its exercise (read from its exercise cells with :mod:`ast`, here) earns 0 points, with the reason.
 
 Timeouts and crashes: each exercise has a budget (its cell plus the collection of its answers); an
 exercise over budget gets ``"timeout"``, the kernel is interrupted (or, if it does not answer, restarted)
@@ -30,11 +40,16 @@ from ._plan import (
     SubmissionError,
     build_plan,
     decode_payloads,
+    find_lecture,
     grader_source,
     infer_lesson,
+    lecture_exercises,
     notebook_lesson,
     parse_notebook,
 )
+from .engine import judge
+from .registry import GRADING_KERNEL_ENV, get_exercise
+from .shortcuts import shortcut_feedback, shortcuts_in_source
 
 __all__ = ["GradeConfig", "grade_submission", "exercise_entry"]
 
@@ -54,6 +69,7 @@ class GradeConfig:
     kernel_env: dict | None = None
     startup_timeout: float = 60.0
     interrupt_grace: float = 2.0     # seconds a timed-out cell gets to stop after SIGINT before a restart
+    seed: int | None = None          # seed of the hidden cases (None: a fresh one per submission, from secrets)
 
 
 def _points(x: float) -> str:
@@ -74,9 +90,15 @@ def _own_feedback(ex_id: str, title: str, points: float, status: str, text: str)
 
 
 def _spec(ex_id: str):
-    from . import get_exercise
-
     return get_exercise(ex_id)
+
+
+def _seed(config: GradeConfig) -> int:
+    if config.seed is None:
+        return secrets.randbits(63)
+    if isinstance(config.seed, bool) or not isinstance(config.seed, int) or config.seed < 0:
+        raise ValueError(f"GradeConfig.seed must be a non-negative integer or None, got {config.seed!r}")
+    return int(config.seed)
 
 
 _LECTURES: dict = {}
@@ -84,8 +106,6 @@ _LECTURES: dict = {}
 
 def load_lecture(lectures: str, lesson: str) -> tuple[Path, dict]:
     """The pristine lecture of ``lesson`` (cached per process: read once, before any kernel runs)."""
-    from ._plan import find_lecture
-
     cache = _LECTURES
     key = (str(lectures), lesson)
     if key not in cache:
@@ -98,7 +118,7 @@ def _base_report(path: Path, data: bytes | None) -> dict:
     return {"submission": str(path), "name": path.stem,
             "sha256": hashlib.sha256(data).hexdigest() if data is not None else None,
             "lesson": None, "status": "graded", "error": None, "score": 0.0, "max_score": 0.0,
-            "exercises": [], "notes": [], "elapsed": 0.0, "kernel_starts": 0}
+            "exercises": [], "notes": [], "elapsed": 0.0, "kernel_starts": 0, "seed": None}
 
 
 def grade_submission(path: str | Path, config: GradeConfig) -> dict:
@@ -106,7 +126,9 @@ def grade_submission(path: str | Path, config: GradeConfig) -> dict:
 
     The report has ``submission, name, sha256, lesson, status ("graded" | "invalid" | "error"), error,
     score, max_score, exercises [{id, title, score, max_score, status, feedback}], notes, elapsed,
-    kernel_starts``. Exercise statuses: passed, failed, error, unanswered, timeout, crashed, missing.
+    kernel_starts, seed``. Exercise statuses: passed, failed, error, unanswered, timeout, crashed,
+    missing. ``seed`` is the seed of the hidden cases: ``GradeConfig(seed=report["seed"])`` replays the
+    grade.
     """
     t0 = time.monotonic()
     path = Path(path)
@@ -144,27 +166,50 @@ def _grade(path: Path, data: bytes, config: GradeConfig, report: dict) -> None:
     except FileNotFoundError as exc:
         raise SubmissionError(str(exc)) from None
     # the lesson's exercises and their points are known before the submission is looked at
-    plan_for_points = build_plan(lecture, {"cells": [], "metadata": {}}, lesson)
-    specs = {ex: _spec(ex) for ex in plan_for_points.exercises}
+    specs = {ex: _spec(ex) for ex in lecture_exercises(lecture)}
     report["max_score"] = float(sum(s.points for s in specs.values()))
     report["exercises"] = [exercise_entry(ex, s.title, s.points, "missing", "not graded") for ex, s in
                            specs.items()]
-    plan = build_plan(lecture, nb, lesson)
+    plan = build_plan(nb, lesson, list(specs))
     report["notes"].extend(plan.notes)
     entries = {e["id"]: e for e in report["exercises"]}
-    _run_plan(plan, specs, entries, config, report, data)
+    seed = _seed(config)
+    report["seed"] = seed
+    cases = {ex: spec.grading_cases(seed) for ex, spec in specs.items()}
+    _run_plan(plan, specs, cases, entries, config, report, data)
+    _refuse_shortcuts(plan, specs, entries)
     report["score"] = float(sum(e["score"] for e in report["exercises"]))
 
 
-def _run_plan(plan: Plan, specs: dict, entries: dict, config: GradeConfig, report: dict, data: bytes) -> None:
+def _refuse_shortcuts(plan: Plan, specs: dict, entries: dict) -> None:
+    """0 points for an exercise whose cells use one of its library shortcuts (judged from the source)."""
+    for ex, spec in specs.items():
+        used = shortcuts_in_source(plan.exercise_cells.get(ex, ""), spec.shortcuts) if spec.shortcuts else []
+        if not used:
+            continue
+        entry = entries[ex]
+        entry.update(score=0.0, status="failed", mistake="shortcut", feedback=_own_feedback(
+            ex, spec.title, spec.points, "failed", shortcut_feedback(used, graded=True)))
+
+
+def _grader_cell(ex: str, spec, cases: list, nonce: str) -> str:
+    inputs = [] if spec.kind == "value" else [(c.args, c.kwargs) for c in cases]
+    return grader_source(ex, spec.answer_name, nonce, inputs=inputs, kind=spec.kind,
+                         extract=spec.extractor_name)
+
+
+def _run_plan(plan: Plan, specs: dict, cases: dict, entries: dict, config: GradeConfig, report: dict,
+              data: bytes) -> None:
     nonce = secrets.token_hex(16)
     workdir = tempfile.mkdtemp(prefix="impedlib-grade-")
+    env = {**(config.kernel_env or {}), GRADING_KERNEL_ENV: "1"}
     kernel = Kernel(workdir, memory_limit=config.memory_limit, file_size_limit=config.file_size_limit,
-                    env=config.kernel_env, watch_mime=MIME, output_budget=config.output_budget,
+                    env=env, watch_mime=MIME, output_budget=config.output_budget,
                     startup_timeout=config.startup_timeout, interrupt_grace=config.interrupt_grace)
     done: set[str] = set()       # exercises with a final status
     bad: set[str] = set()        # exercises whose cell timed out or crashed: never replayed
     cell_error: dict[str, str] = {}
+    bad_cells: set[int] = set()   # cells that killed the kernel or timed out: never replayed
     try:
         # only a copy of the submission sits in the kernel's working directory
         (Path(workdir) / "submission.ipynb").write_bytes(data)
@@ -174,38 +219,29 @@ def _run_plan(plan: Plan, specs: dict, entries: dict, config: GradeConfig, repor
         for i, step in enumerate(plan.steps):
             ex = step.exercise
             if ex is not None and ex in done:
-                continue
+                continue   # graded already, or its cell timed out or crashed (a later copy is skipped too)
             remaining = notebook_deadline - time.monotonic()
             if remaining <= 0:
                 _notebook_timeout(plan, i, specs, entries, done, config)
                 break
             if need_replay:
-                if not _replay(kernel, plan, i, bad, config, notebook_deadline):
+                if not _replay(kernel, plan, i, bad, config, notebook_deadline, bad_cells):
                     _give_up(plan, i, specs, entries, done)
                     break
                 need_replay = False
-            if step.kind == "setup":
+            if step.kind == "cell":
                 out = kernel.run(step.source or "", min(config.cell_timeout, remaining))
                 if out.status == "dead" or out.restarted:
                     need_replay = True
-                    report["notes"].append(f"a lecture cell (#{step.index}) "
+                    bad_cells.add(step.index)
+                    report["notes"].append(f"cell #{step.index} "
                                            f"{'killed the kernel' if out.status == 'dead' else 'timed out'}")
                     if out.status == "dead":
                         kernel.restart()
                 continue
             spec = specs[ex]
             if step.kind == "exercise":
-                if step.source is None:
-                    entries[ex].update(status="missing", feedback=_own_feedback(
-                        ex, spec.title, spec.points, "missing",
-                        "the exercise cell is missing from the submission (deleted, or its id and "
-                        "metadata were lost); write the answer in the exercise cell of the lecture"))
-                    done.add(ex)
-                    continue
-                budget_start = time.monotonic()
-                budget = min(config.timeout, remaining)
-                out = kernel.run(step.source, budget)
-                entries[ex]["_t0"] = budget_start
+                out = kernel.run(step.source or "", min(config.timeout, remaining))
                 if out.dropped:
                     report["notes"].append(f"exercise {ex}: {out.dropped} characters of output beyond the first "
                                            f"{config.output_budget} were dropped")
@@ -219,17 +255,15 @@ def _run_plan(plan: Plan, specs: dict, entries: dict, config: GradeConfig, repor
                     elif out.restarted:
                         need_replay = True
                     continue
-                if out.status == "error":
-                    cell_error[ex] = out.error
+                cell_error[ex] = out.error if out.status == "error" else ""
                 continue
-            # grader step
-            used = time.monotonic() - entries[ex].get("_t0", time.monotonic())
+            # grader step: its own budget, like an exercise cell
             left = notebook_deadline - time.monotonic()
-            budget = max(0.5, min(config.timeout - used, left))
-            by_notebook = left < config.timeout - used
-            out = kernel.run(grader_source(ex, spec.answer_name, nonce), budget)
+            budget = max(0.5, min(config.timeout, left))
+            by_notebook = left < config.timeout
+            out = kernel.run(_grader_cell(ex, spec, cases[ex], nonce), budget)
             if out.status in ("dead", "timeout"):
-                _fatal(ex, spec, out, entries, "your answer (called on the check cases)", by_notebook, config)
+                _fatal(ex, spec, out, entries, "your answer (called on the grading cases)", by_notebook, config)
                 done.add(ex)
                 bad.add(ex)
                 if out.status == "dead":
@@ -238,8 +272,17 @@ def _run_plan(plan: Plan, specs: dict, entries: dict, config: GradeConfig, repor
                 elif out.restarted:
                     need_replay = True
                 continue
-            _judge(ex, spec, out, nonce, cell_error.get(ex, ""), entries, report["notes"])
+            _judge(ex, spec, cases[ex], out, nonce, cell_error.get(ex, ""), ex in plan.has_exercise_cell,
+                   entries, report["notes"])
             done.add(ex)
+        for ex in plan.missing:
+            if ex not in done:
+                spec = specs[ex]
+                entries[ex].update(status="missing", feedback=_own_feedback(
+                    ex, spec.title, spec.points, "missing",
+                    "the exercise cell is missing from the submission (deleted, or its metadata was lost) and "
+                    f"no cell calls check(\"{ex}\", ...); write the answer in the exercise cell of the lecture"))
+                done.add(ex)
         for ex in plan.exercises:
             if ex not in done and entries[ex]["status"] == "missing" and entries[ex]["feedback"] == "not graded":
                 entries[ex].update(status="error", feedback=_own_feedback(
@@ -267,9 +310,8 @@ def _fatal(ex: str, spec, out, entries: dict, what: str, by_notebook: bool, conf
         entries[ex].update(status="crashed", feedback=_own_feedback(ex, spec.title, spec.points, "crashed", text))
 
 
-def _judge(ex: str, spec, out, nonce: str, cell_err: str, entries: dict, report_notes: list) -> None:
-    from . import judge
-
+def _judge(ex: str, spec, cases: list, out, nonce: str, cell_err: str, has_cell: bool, entries: dict,
+           report_notes: list) -> None:
     collected, problem = decode_payloads(out.payloads, ex, nonce)
     if collected is not None and collected.get("missing_answer"):
         if cell_err.startswith("NotImplementedError"):
@@ -279,16 +321,22 @@ def _judge(ex: str, spec, out, nonce: str, cell_err: str, entries: dict, report_
             entries[ex].update(status="unanswered", feedback=_own_feedback(ex, spec.title, spec.points,
                                                                            "unanswered", text))
             return
-        text = f"`{spec.answer_name}` is not defined after the exercise cell runs"
+        if not has_cell:
+            text = (f"the exercise cell is missing from the submission (deleted, or its metadata was lost), "
+                    f"and `{spec.answer_name}` is not defined at the check cell")
+            entries[ex].update(status="missing", feedback=_own_feedback(ex, spec.title, spec.points,
+                                                                        "missing", text))
+            return
+        text = f"`{spec.answer_name}` is not defined where this exercise is graded (at its check cell)"
         if cell_err:
             text += f"; the exercise cell raised {cell_err}"
         entries[ex].update(status="error", feedback=_own_feedback(ex, spec.title, spec.points, "error", text))
         return
     if collected is not None and "collect_error" in collected:
         err = str(collected["collect_error"])
-        if err.startswith(("UnknownExerciseError", "ModuleNotFoundError: No module named 'impedlib")):
-            report_notes.append(f"exercise {ex}: the kernel could not load the exercise spec ({err[:200]}); "
-                                "is impedlib (with this lesson) installed in the kernel's environment?")
+        if err.startswith("ModuleNotFoundError: No module named 'impedlib"):
+            report_notes.append(f"exercise {ex}: the kernel could not load the collector ({err[:200]}); "
+                                "is impedlib installed in the kernel's environment?")
         collected, problem = None, f"collecting the answer failed: {err}"
     if collected is None:
         if out.error:
@@ -298,7 +346,7 @@ def _judge(ex: str, spec, out, nonce: str, cell_err: str, entries: dict, report_
         entries[ex].update(status="error", feedback=_own_feedback(ex, spec.title, spec.points, "error", problem))
         return
     try:
-        result = judge(ex, collected)
+        result = judge(spec, collected, cases=cases)
     except Exception as exc:  # noqa: BLE001 - e.g. a broken reference: say so, go on
         entries[ex].update(status="error", feedback=_own_feedback(
             ex, spec.title, spec.points, "error", f"the grader could not judge this answer: {exc}"))
@@ -310,23 +358,30 @@ def _judge(ex: str, spec, out, nonce: str, cell_err: str, entries: dict, report_
                        feedback=feedback)
     if result.mistake:
         entries[ex]["mistake"] = result.mistake
+    if result.warnings:
+        entries[ex]["warnings"] = list(result.warnings)
 
 
-def _replay(kernel: Kernel, plan: Plan, upto: int, bad: set, config: GradeConfig, deadline: float) -> bool:
-    """After a restart: rerun lecture cells and good exercise cells before step ``upto``."""
+def _replay(kernel: Kernel, plan: Plan, upto: int, bad: set, config: GradeConfig, deadline: float,
+            bad_cells: set | None = None) -> bool:
+    """After a restart: rerun the cells before step ``upto`` (not grader cells, nor cells that misbehaved)."""
+    bad_cells = set() if bad_cells is None else bad_cells
     for step in plan.steps[:upto]:
-        if step.kind == "grader" or (step.kind == "exercise" and (step.source is None or step.exercise in bad)):
+        if step.kind == "grader" or step.index in bad_cells or \
+                (step.kind == "exercise" and step.exercise in bad):
             continue
         remaining = deadline - time.monotonic()
         if remaining <= 0:
             return False
-        limit = config.cell_timeout if step.kind == "setup" else config.timeout
+        limit = config.cell_timeout if step.kind == "cell" else config.timeout
         out = kernel.run(step.source or "", min(limit, remaining))
         if out.status == "dead":
             kernel.restart()
             return False
-        if out.status == "timeout" and step.kind == "exercise":
-            bad.add(step.exercise)
+        if out.status == "timeout":
+            if step.kind == "exercise":
+                bad.add(step.exercise)
+            bad_cells.add(step.index)
     return True
 
 

@@ -1,24 +1,46 @@
-"""Reading submissions and deciding what the grader runs (private; used by :mod:`.runner`).
+"""Reading submissions and deciding what the grader runs (private; used by :mod:`._grade`).
 
-The grader never runs a submission as it is. It reads the submission's bytes, checks they are an
-nbformat-4 notebook of the right lesson, and builds the list of cells to run from the PRISTINE lecture:
+The rule, the one every lesson states in its first cell: *the notebook is run top to bottom as the student
+left it, and each exercise is judged at its check cell (right after its exercise cell if the check cell was
+deleted) on fresh hidden cases, so anything the answer uses must be defined above that point.*
 
-- every code cell of the lecture is run as the lecture has it, except
-- exercise cells (tag ``exercise`` and ``metadata.impedlib.exercise``), whose source comes from the
-  submission (matched by cell id, else by the cell's exercise metadata), and
-- check cells (tag ``check``), which are replaced by a grader cell (:func:`grader_source`) that collects
-  the answer with a freshly imported :func:`impedlib.grading.collect` and publishes the outputs as a
-  display payload of MIME type :data:`MIME`; the verdict is computed by the grading process.
+So the plan is every code cell of the SUBMISSION, in order, with the student's own cells and edits;
+errors do not stop the run. After each exercise's collection point the grader inserts a grader cell
+(built by :func:`grader_source`) that runs the answer on the case inputs and publishes the outputs under
+:data:`MIME`; the verdict is computed in the grading process. The collection point of exercise ``NN.k`` is
+right after the LAST of
 
-Cells the student added, edited, deleted or moved are therefore ignored, except the exercise cells.
+- its check cells: tagged ``check`` with ``metadata.impedlib.exercise == "NN.k"``, or whose source calls
+  ``check("NN.k", ...)``, and
+- its exercise cells: tagged ``exercise`` or carrying that exercise metadata (a copy of the exercise cell
+  below the stub keeps its metadata),
+
+so deleting a check cell hides nothing, and a copy of the exercise cell pasted below the check cell still
+counts. An exercise with neither is missing. The notebook-format rules (tags, metadata, lesson discovery)
+come from :mod:`impedlib.course.layout`, their one definition.
+
+:func:`secret_paths` lists what a grading sandbox must hide from the kernel.
 """
 
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from ..course.layout import (
+    SOLUTIONS,
+    cell_exercise,
+    cell_source,
+    exercise_ids,
+    is_check_cell,
+    lesson_notebook_candidates,
+    notebook_lesson,
+)
+from ..errors import ImpedlibError
+from ._collect import pack_inputs
 
 __all__ = [
     "MIME",
@@ -32,38 +54,50 @@ __all__ = [
     "lecture_exercises",
     "build_plan",
     "grader_source",
+    "decode_payloads",
+    "secret_paths",
+    "GRADING_RULE",
 ]
 
 #: MIME type of the grader cell's display payload
 MIME = "application/vnd.impedlib.collected+json"
 
+#: the sentence every lesson's first cell states (the plan implements it)
+GRADING_RULE = ("How this notebook is graded: it is run top to bottom as you left it, and each exercise is "
+                "judged at its check cell (right after its exercise cell if you deleted the check cell) on "
+                "fresh hidden cases, so anything your answer uses must be defined above that point.")
 
-class SubmissionError(Exception):
+_CHECK_CALL = re.compile(r"""\bcheck\(\s*(['"])(\d{2}\.\d+)\1""")
+_PACKAGE = Path(__file__).resolve().parent.parent   # impedlib/
+
+
+class SubmissionError(ImpedlibError):
     """The submission cannot be graded (not JSON, not a notebook, wrong nbformat or lesson, empty)."""
 
 
-def _source(cell: dict) -> str:
-    src = cell.get("source", "")
-    if isinstance(src, list):
-        return "".join(s for s in src if isinstance(s, str))
-    return src if isinstance(src, str) else ""
+def secret_paths() -> list[Path]:
+    """What a grading sandbox must mask from the kernel: exercise specs, solutions and answer catalogues.
+
+    The list, as absolute paths (some may not exist in a given install):
+
+    - ``impedlib/grading/lessons/`` (the exercise specs: references, mistake catalogues, case makers);
+    - the checkout's ``solutions/`` (the instructor notebooks), ``tests/`` (crafted answers) and
+      ``.git/`` (whose history holds both), when impedlib runs from a checkout.
+
+    ``import impedlib.grading`` and ``from impedlib.grading import check`` work with all of them masked
+    (``check`` then prints that it is not available while grading).
+
+    Examples
+    --------
+    >>> [p.name for p in secret_paths()][:2]
+    ['lessons', 'solutions']
+    """
+    checkout = _PACKAGE.parent
+    return [_PACKAGE / "grading" / "lessons", checkout / SOLUTIONS, checkout / "tests", checkout / ".git"]
 
 
-def _tags(cell: dict) -> list:
-    meta = cell.get("metadata")
-    tags = meta.get("tags", []) if isinstance(meta, dict) else []
-    return tags if isinstance(tags, list) else []
-
-
-def _cell_exercise(cell: dict) -> str | None:
-    meta = cell.get("metadata")
-    if not isinstance(meta, dict):
-        return None
-    imp = meta.get("impedlib")
-    if not isinstance(imp, dict):
-        return None
-    ex = imp.get("exercise")
-    return ex if isinstance(ex, str) else None
+#: :func:`secret_paths` at import time (for the sandbox)
+SECRET_PATHS = tuple(secret_paths())
 
 
 def parse_notebook(data: bytes) -> dict:
@@ -103,24 +137,21 @@ def parse_notebook(data: bytes) -> dict:
     return nb
 
 
-def notebook_lesson(nb: dict) -> str | None:
-    """The lesson number ``"NN"`` from ``metadata.impedlib.lesson`` (None when absent).
-
-    Examples
-    --------
-    >>> notebook_lesson({"metadata": {"impedlib": {"lesson": "02"}}})
-    '02'
-    """
-    meta = nb.get("metadata", {})
-    imp = meta.get("impedlib") if isinstance(meta, dict) else None
-    lesson = imp.get("lesson") if isinstance(imp, dict) else None
-    if isinstance(lesson, int) and not isinstance(lesson, bool):
-        lesson = f"{lesson:02d}"
-    return lesson if isinstance(lesson, str) and lesson else None
+def _cells_exercises(cell: dict) -> tuple[str | None, list[str]]:
+    """(the exercise this cell is an exercise cell of, the exercises it is a check cell of)."""
+    if cell.get("cell_type") != "code":
+        return None, []
+    ex = cell_exercise(cell)
+    checks = [m.group(2) for m in _CHECK_CALL.finditer(cell_source(cell))]
+    if is_check_cell(cell):
+        return None, ([ex] if ex else []) + checks
+    if ex is not None and ex not in checks:
+        return ex, checks
+    return None, checks
 
 
 def infer_lesson(nb: dict) -> str | None:
-    """The lesson of a notebook whose metadata lost it, from its exercise cells' ids (None if unclear).
+    """The lesson of a notebook whose metadata lost it, from its exercise and check cells (None if unclear).
 
     Examples
     --------
@@ -128,7 +159,11 @@ def infer_lesson(nb: dict) -> str | None:
     >>> infer_lesson({"metadata": {}, "cells": [cell]})
     '02'
     """
-    found = {ex.split(".")[0] for ex in lecture_exercises(nb) if "." in ex}
+    found = set()
+    for cell in nb.get("cells", []):
+        if isinstance(cell, dict):
+            ex, checks = _cells_exercises(cell)
+            found |= {e.split(".")[0] for e in ([ex] if ex else []) + checks}
     return found.pop() if len(found) == 1 else None
 
 
@@ -143,15 +178,13 @@ def find_lecture(lectures: Path, lesson: str) -> Path:
     lectures = Path(lectures)
     if not lectures.is_dir():
         raise FileNotFoundError(f"the lectures folder {lectures} does not exist")
-    candidates = sorted(lectures.glob(f"{lesson}_*.ipynb")) + sorted(lectures.glob(f"{lesson}.ipynb"))
-    others = [p for p in sorted(lectures.glob("*.ipynb")) if p not in candidates]
-    for path in candidates + others:
+    for path in lesson_notebook_candidates(lectures, lesson):
         try:
             nb = parse_notebook(path.read_bytes())
         except (OSError, SubmissionError):
             continue
         found = notebook_lesson(nb)
-        if found == lesson or (found is None and path in candidates):
+        if found == lesson or (found is None and path.name.startswith(f"{lesson}_")):
             return path
     raise FileNotFoundError(f"no lecture notebook for lesson {lesson} in {lectures} "
                             f"(expected {lesson}_<name>.ipynb; run `impedlib course build`)")
@@ -166,21 +199,16 @@ def lecture_exercises(nb: dict) -> list[str]:
     >>> lecture_exercises({"cells": [cell]})
     ['02.1']
     """
-    out = []
-    for cell in nb.get("cells", []):
-        if cell.get("cell_type") == "code" and "exercise" in _tags(cell):
-            ex = _cell_exercise(cell)
-            if ex is not None and ex not in out:
-                out.append(ex)
-    return out
+    return exercise_ids(nb)
 
 
 @dataclass
 class Step:
     """One cell the grader runs.
 
-    ``kind`` is ``"setup"`` (a lecture cell), ``"exercise"`` (the student's exercise cell; ``source`` is
-    None when the submission lacks it) or ``"grader"`` (collects exercise ``exercise``'s answer).
+    ``kind`` is ``"cell"`` (a cell of the submission), ``"exercise"`` (a cell of the submission that
+    carries exercise ``exercise``: it gets the exercise's time limit) or ``"grader"`` (collects exercise
+    ``exercise``'s answer). ``index`` is the cell's position in the submission.
     """
 
     kind: str
@@ -191,82 +219,98 @@ class Step:
 
 @dataclass
 class Plan:
+    """What the grader runs for one submission.
+
+    Attributes
+    ----------
+    lesson : str
+    steps : list of Step
+        The submission's code cells in order, with a grader step after each collection point.
+    exercises : list of str
+        The lesson's exercises, in the lecture's order.
+    missing : list of str
+        Exercises with neither an exercise cell nor a check cell in the submission.
+    notes : list of str
+    exercise_cells : dict
+        Exercise id -> the sources of the cells carrying it (read by the shortcut check).
+    has_exercise_cell : set of str
+        Exercises some cell of the submission carries (by tag or metadata).
+    """
+
     lesson: str
     steps: list[Step]
     exercises: list[str]
     missing: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    exercise_cells: dict = field(default_factory=dict)
+    has_exercise_cell: set = field(default_factory=set)
 
 
-def build_plan(lecture: dict, submission: dict, lesson: str) -> Plan:
-    """Merge the pristine ``lecture`` with the ``submission``'s exercise cells (see the module docstring).
+def build_plan(submission: dict, lesson: str, exercises: list[str]) -> Plan:
+    """The run plan of ``submission`` for the lesson's ``exercises`` (see the module docstring).
 
     Raises
     ------
     SubmissionError
-        The submission is another lesson's notebook.
+        The submission is another lesson's notebook, or nothing in it belongs to this lesson.
+
+    Examples
+    --------
+    >>> ex = {"cell_type": "code", "source": "f = abs", "metadata": {"impedlib": {"exercise": "02.1"}}}
+    >>> helper = {"cell_type": "code", "source": "import numpy as np", "metadata": {}}
+    >>> plan = build_plan({"metadata": {}, "cells": [ex, helper]}, "02", ["02.1", "02.2"])
+    >>> [s.kind for s in plan.steps], plan.missing
+    (['exercise', 'grader', 'cell'], ['02.2'])
     """
     sub_lesson = notebook_lesson(submission)
     if sub_lesson is not None and sub_lesson != lesson:
         raise SubmissionError(f"this is lesson {sub_lesson}'s notebook, not lesson {lesson}'s")
-    sub_cells = [c for c in submission.get("cells", []) if isinstance(c, dict)]
-    by_id: dict[str, dict] = {}
-    by_exercise: dict[str, dict] = {}
-    foreign: set[str] = set()
-    for cell in sub_cells:
-        cid = cell.get("id")
-        if isinstance(cid, str) and cid not in by_id:
-            by_id[cid] = cell
-        ex = _cell_exercise(cell)
-        if ex is not None and cell.get("cell_type") == "code" and "exercise" in _tags(cell):
-            by_exercise.setdefault(ex, cell)
-            if not ex.startswith(f"{lesson}."):
-                foreign.add(ex)
-    lecture_ids = {c.get("id") for c in lecture.get("cells", []) if isinstance(c.get("id"), str)}
-    if sub_lesson is None:
-        if foreign and not any(ex.startswith(f"{lesson}.") for ex in by_exercise):
-            raise SubmissionError(f"this notebook holds exercises {', '.join(sorted(foreign))}, "
-                                  f"not lesson {lesson}'s")
-        if sub_cells and not (lecture_ids & set(by_id)) and not by_exercise:
-            raise SubmissionError(f"this does not look like lesson {lesson}'s notebook: none of its cells "
-                                  "comes from the lecture")
-
+    cells = [c for c in submission.get("cells", []) if isinstance(c, dict)]
+    wanted = set(exercises)
+    last: dict[str, int] = {}
+    kinds: list[tuple[str, str | None]] = []
+    seen: set[str] = set()
+    sources: dict[str, list[str]] = {}
+    has_cell: set[str] = set()
+    for i, cell in enumerate(cells):
+        ex, checks = _cells_exercises(cell)
+        seen |= set(checks) | ({ex} if ex else set())
+        if ex in wanted:
+            kinds.append(("exercise", ex))
+            last[ex] = i
+            has_cell.add(ex)
+            sources.setdefault(ex, []).append(cell_source(cell))
+        else:
+            kinds.append(("cell", None))
+        for c in checks:
+            if c in wanted:
+                last[c] = max(last.get(c, i), i)
+    if sub_lesson is None and cells and not (seen & wanted):
+        foreign = sorted(seen - wanted)
+        if foreign:
+            raise SubmissionError(f"this notebook holds exercises {', '.join(foreign)}, not lesson {lesson}'s")
+        raise SubmissionError(f"this does not look like lesson {lesson}'s notebook: no cell of it carries "
+                              "one of the lesson's exercises (no exercise metadata, no check call)")
+    after: dict[int, list[str]] = {}
+    for ex in exercises:
+        if ex in last:
+            after.setdefault(last[ex], []).append(ex)
     steps: list[Step] = []
-    exercises: list[str] = []
-    missing: list[str] = []
-    notes: list[str] = []
-    has_grader: set[str] = set()
-    for index, cell in enumerate(lecture.get("cells", [])):
+    for i, cell in enumerate(cells):
         if cell.get("cell_type") != "code":
             continue
-        tags = _tags(cell)
-        ex = _cell_exercise(cell)
-        if ex is not None and "exercise" in tags:
-            if ex in exercises:
-                continue
-            exercises.append(ex)
-            sub = by_id.get(cell.get("id")) if isinstance(cell.get("id"), str) else None
-            if sub is not None and (sub.get("cell_type") != "code" or _cell_exercise(sub) not in (None, ex)):
-                sub = None
-            if sub is None:
-                sub = by_exercise.get(ex)
-                if sub is not None:
-                    notes.append(f"exercise {ex}: matched by its exercise metadata (the cell id changed)")
-            if sub is None:
-                missing.append(ex)
-            steps.append(Step("exercise", None if sub is None else _source(sub), ex, index))
-        elif ex is not None and "check" in tags:
-            if ex not in has_grader:
-                has_grader.add(ex)
-                steps.append(Step("grader", None, ex, index))
-        else:
-            steps.append(Step("setup", _source(cell), None, index))
-    # an exercise whose lecture has no check cell is still graded, right after its cell
+        kind, ex = kinds[i]
+        steps.append(Step(kind, cell_source(cell), ex, i))
+        for done in after.get(i, []):
+            steps.append(Step("grader", None, done, i))
+    missing = [ex for ex in exercises if ex not in last]
+    notes = []
     for ex in exercises:
-        if ex not in has_grader:
-            pos = next(i for i, s in enumerate(steps) if s.kind == "exercise" and s.exercise == ex)
-            steps.insert(pos + 1, Step("grader", None, ex, steps[pos].index))
-    return Plan(lesson=lesson, steps=steps, exercises=exercises, missing=missing, notes=notes)
+        if ex in last and ex not in has_cell:
+            notes.append(f"exercise {ex}: no cell carries its exercise metadata; it was collected at its "
+                         "check cell")
+    return Plan(lesson=lesson, steps=steps, exercises=list(exercises), missing=missing, notes=notes,
+                exercise_cells={ex: "\n\n".join(src) for ex, src in sources.items()}, has_exercise_cell=has_cell)
 
 
 _GRADER_BODY = r'''
@@ -281,7 +325,10 @@ if _answer is _missing:
     _payload = {"exercise": _ID, "missing_answer": True}
 else:
     try:
-        _payload = _il.import_module("impedlib.grading").collect(_ID, _answer)
+        _c = _il.import_module("impedlib.grading._collect")
+        _payload = {"exercise": _ID, "cases": _c.collect_inputs(
+            _answer, _c.unpack_inputs(_INPUTS), kind=_KIND, answer_name=_NAME, exercise_id=_ID,
+            extract=_EXTRACT)}
     except Exception as _exc:
         _payload = {"exercise": _ID, "collect_error": f"{type(_exc).__name__}: {_exc}"[:2000]}
 try:
@@ -293,21 +340,24 @@ _il.import_module("IPython.display").publish_display_data(
 '''
 
 
-def grader_source(exercise_id: str, answer_name: str, nonce: str) -> str:
-    """Source of the cell that replaces a check cell.
+def grader_source(exercise_id: str, answer_name: str, nonce: str, *, inputs: list | None = None,
+                  kind: str = "function", extract: str | None = None) -> str:
+    """Source of the grader cell inserted after an exercise's collection point.
 
     It runs in a fresh namespace (names the student defined cannot shadow the grader's), drops every
-    ``impedlib.grading`` module from ``sys.modules`` so a monkeypatched engine is re-imported from disk,
-    collects ``answer_name`` with :func:`impedlib.grading.collect`, and publishes the JSON text with the
-    ``nonce`` under :data:`MIME`. It judges nothing: the grading process does.
+    ``impedlib.grading`` module from ``sys.modules`` so a monkeypatched collector is re-imported from disk,
+    runs ``answer_name`` on the case ``inputs`` (``[(args, kwargs), ...]``, pickled here by the trusted
+    grader) with :func:`impedlib.grading._collect.collect_inputs`, and publishes the JSON text with the
+    ``nonce`` under :data:`MIME`. It imports no exercise spec and judges nothing: the grading process does.
 
     Examples
     --------
-    >>> "collect" in grader_source("02.1", "f", "abc")
+    >>> "collect_inputs" in grader_source("02.1", "f", "abc", inputs=[((1.0,), {})])
     True
     """
     ns = (f'{{"__builtins__": __import__("builtins"), "_NS": globals(), "_ID": {exercise_id!r}, '
-          f'"_NAME": {answer_name!r}, "_NONCE": {nonce!r}, "_MIME": {MIME!r}}}')
+          f'"_NAME": {answer_name!r}, "_NONCE": {nonce!r}, "_MIME": {MIME!r}, "_KIND": {kind!r}, '
+          f'"_EXTRACT": {extract!r}, "_INPUTS": {pack_inputs(inputs or [])!r}}}')
     return f"exec(compile({_GRADER_BODY!r}, '<impedlib grader>', 'exec'), {ns})\n"
 
 

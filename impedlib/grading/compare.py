@@ -333,7 +333,7 @@ def _format_float(x: float, digits: int = _DIGITS) -> str:
     return np.format_float_scientific(x, precision=digits - 1, unique=True, trim="0")
 
 
-def format_value(value: Any, digits: int = _DIGITS) -> str:
+def format_value(value: Any, digits: int = _DIGITS, *, keep: np.ndarray | None = None) -> str:
     """Format an output for feedback, rounded to ``digits`` significant digits.
 
     An array is printed with numpy (columns aligned), every entry with ``digits`` significant digits;
@@ -350,7 +350,7 @@ def format_value(value: Any, digits: int = _DIGITS) -> str:
     """
     if isinstance(value, np.ndarray):
         if value.dtype.kind in "fc" and value.size:
-            return _format_array(value, digits)
+            return _format_array(value, digits, keep)
         if value.dtype.kind in "iufcb":
             with np.printoptions(threshold=24, edgeitems=3, linewidth=100):
                 return np.array2string(value)
@@ -382,21 +382,28 @@ def format_value(value: Any, digits: int = _DIGITS) -> str:
     return f"{value!r:.200}"
 
 
-def _format_array(value: np.ndarray, digits: int) -> str:
+def _format_array(value: np.ndarray, digits: int, keep: np.ndarray | None = None) -> str:
     """A float/complex array with every entry at ``digits`` significant digits, columns aligned.
 
-    Entries below 1e-12 of the largest one (rounding noise such as 1e-17 for a zero) print as 0.
+    Entries below 1e-12 of the largest one (rounding noise such as 1e-17 for a zero) print as 0, except
+    those where ``keep`` is True (the entries that failed a comparison are shown as they are, so the
+    array reads the same as the sentence saying what differs).
     """
     mags = np.abs(value[np.isfinite(value)])
     floor = 1e-12 * float(mags.max()) if mags.size else 0.0
+    keep = np.zeros(value.shape, bool) if keep is None or np.shape(keep) != value.shape else np.asarray(keep)
+    with np.errstate(invalid="ignore"):
+        if value.dtype.kind == "c":
+            re_ = np.where((np.abs(value.real) < floor) & ~keep, 0.0, value.real)
+            im_ = np.where((np.abs(value.imag) < floor) & ~keep, 0.0, value.imag)
+            value = re_ + 1j * im_
+        else:
+            value = np.where((np.abs(value) < floor) & ~keep, 0.0, value)
 
     def one(x: Any) -> str:
         if isinstance(x, (complex, np.complexfloating)):
-            z = complex(x)
-            z = complex(0.0 if abs(z.real) < floor else z.real, 0.0 if abs(z.imag) < floor else z.imag)
-            return format_value(z, digits)
-        x = float(x)
-        return format_value(0.0 if abs(x) < floor else x, digits)
+            return format_value(complex(x), digits)
+        return format_value(float(x), digits)
 
     kind = "complex_kind" if value.dtype.kind == "c" else "float_kind"
     opts = {"threshold": 24, "edgeitems": 3, "linewidth": 100}
@@ -413,10 +420,12 @@ def _format_array(value: np.ndarray, digits: int) -> str:
         return np.array2string(value)
 
 
-def format_pair(expected: Any, got: Any) -> tuple[str, str, int]:
+def format_pair(expected: Any, got: Any, cmp: Compare | None = None) -> tuple[str, str, int]:
     """Format two different values with enough digits to tell them apart.
 
-    Four significant digits, or more (up to 17) when the two would print the same.
+    Four significant digits, or more (up to 17) when the two would print the same. With ``cmp``, the
+    array entries that fail the comparison are never rounded to 0 as noise, so ``got: [3.553e-15 2.0]``
+    agrees with ``differs at index 0: expected 0.0, got 3.553e-15``: one number format in feedback.
 
     Returns
     -------
@@ -430,13 +439,29 @@ def format_pair(expected: Any, got: Any) -> tuple[str, str, int]:
     ('9.899495', '9.89949', 7)
     >>> format_pair(0.000196, 0.0002)
     ('0.000196', '0.0002', 4)
+    >>> format_pair(np.array([0.0, 2.0]), np.array([3.553e-15, 2.0]), Compare(atol=1e-15))[1]
+    '[3.553e-15       2.0]'
     """
-    e_txt, g_txt = format_value(expected), format_value(got)
+    keep = _failing_entries(expected, got, cmp)
+    e_txt, g_txt = format_value(expected, keep=keep), format_value(got, keep=keep)
     digits = _DIGITS
     while e_txt == g_txt and digits < _MAX_DIGITS:
         digits += 1
-        e_txt, g_txt = format_value(expected, digits), format_value(got, digits)
+        e_txt, g_txt = format_value(expected, digits, keep=keep), format_value(got, digits, keep=keep)
     return e_txt, g_txt, digits
+
+
+def _failing_entries(expected: Any, got: Any, cmp: Compare | None) -> np.ndarray | None:
+    """Mask of the entries of two same-shape numeric arrays that ``cmp`` finds different (else None)."""
+    if cmp is None or not isinstance(expected, np.ndarray) or not isinstance(got, np.ndarray):
+        return None
+    if expected.shape != got.shape or expected.dtype.kind not in "iufc" or got.dtype.kind not in "iufc":
+        return None
+    with np.errstate(invalid="ignore", over="ignore"):
+        e = expected.astype(np.complex128)
+        g = got.astype(np.complex128)
+        ok = (np.abs(g - e) <= cmp.atol + cmp.rtol * np.abs(e)) | (e == g) | (np.isnan(e) & np.isnan(g))
+    return ~ok
 
 
 

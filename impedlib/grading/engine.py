@@ -376,7 +376,7 @@ def judge(exercise_id: str | Exercise, collected: Any, *, cases: Sequence[Case] 
             lines.append(f"your code raised {info.message}")
     else:
         expected, got = first_bad["expected"], first_bad["got"]
-        e_txt, g_txt, _ = format_pair(expected, got)
+        e_txt, g_txt, _ = format_pair(expected, got, ex.compare if isinstance(ex.compare, Compare) else None)
         pad = "\n" + " " * len("expected: ")  # align the rows of a matrix under the first one
         lines.append(f"expected: {e_txt.replace(chr(10), pad)}{_units_after(ex, expected)}")
         lines.append(f"got:      {g_txt.replace(chr(10), pad)}{_units_after(ex, got)}")
