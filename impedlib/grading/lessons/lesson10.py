@@ -3,7 +3,8 @@
 The robot port of exercises 10.1 and 10.2 is a mass m under the impedance law -(B v + K x) whose force
 reaches the mass through a first-order actuator lag 1/(tau s + 1). Its velocity-form impedance is
 Z(s) = m s + (B s + K) / (s (tau s + 1)) (N s/m), and Re Z(j omega) = (B - K tau)/(1 + omega^2 tau^2).
-References use :mod:`impedlib.frequency` (interaction_port, coupled_stability, virtual_wall_max_stiffness).
+References use :mod:`impedlib.frequency` (interaction_port, coupled_stability); 10.3's is Colgate &
+Schenkel's (1997) passivity condition b > K T/2 + |B| solved for the sampling period T.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ def _min_real_part(m, K, B, tau, omega):
     return float(values.real.min())
 
 
-def _ex1_cases(rng) -> list[Case]:
+def _ex1_cases_fixed() -> list[Case]:
     w1 = np.logspace(-1, 3, 200)
     w2 = np.logspace(0, 2, 50)
     fixed = [
@@ -46,15 +47,24 @@ def _ex1_cases(rng) -> list[Case]:
     cases = [Case(name=f"m = {m:g} kg, K = {K:g} N/m, B = {B:g} N s/m, tau = {tau * 1e3:g} ms, "
                        f"{len(w)} frequencies {w[0]:g}..{w[-1]:g} rad/s", args=(m, K, B, tau, w),
                   description=d) for m, K, B, tau, w, d in fixed]
-    for i in range(2):
+    # a plain list of frequencies: the prompt says "array of frequencies", a list is array_like too
+    cases.append(Case(name="m = 1.5 kg, K = 800 N/m, B = 20 N s/m, tau = 30 ms, 5 frequencies as a list",
+                      args=(1.5, 800.0, 20.0, 0.03, [0.5, 2.0, 10.0, 40.0, 300.0]),
+                      description="not passive (B < K tau); omega given as a Python list"))
+    return cases
+
+
+def _ex1_cases_random(rng, n: int = 3) -> list[Case]:
+    cases = []
+    for i in range(n):
         m = float(rng.uniform(0.5, 5.0))
         K = float(10 ** rng.uniform(2, 3.5))
         B = float(rng.uniform(5.0, 60.0))
         tau = float(rng.uniform(0.002, 0.08))
-        w = np.logspace(-1, 3, 120)
+        w = np.sort(10 ** rng.uniform(-1, 3, int(rng.integers(20, 150))))
         cases.append(Case(name=f"random #{i + 1}: m = {m:.3g} kg, K = {K:.4g} N/m, B = {B:.3g} N s/m, "
-                               f"tau = {tau * 1e3:.3g} ms", args=(m, K, B, tau, w),
-                          description="seeded random parameters, 120 frequencies 0.1..1000 rad/s"))
+                               f"tau = {tau * 1e3:.3g} ms, {w.size} frequencies", args=(m, K, B, tau, w),
+                          description="drawn at grading time, random frequencies 0.1..1000 rad/s"))
     return cases
 
 
@@ -89,8 +99,10 @@ EX1 = Exercise(
     points=2,
     answer_name="min_real_part",
     kind="function",
-    cases=_ex1_cases,
+    cases=_ex1_cases_fixed(),
+    random_cases=_ex1_cases_random,
     reference=_min_real_part,
+    shortcuts=("impedlib.frequency.interaction_port", "impedlib.frequency.controller_port_impedance"),
     compare=Compare(rtol=1e-6, atol=1e-9, units="N s/m"),
     mistakes=[
         Mistake(name="position form used",
@@ -119,83 +131,116 @@ EX1 = Exercise(
 
 
 # --------------------------------------------------------------------------------------------- 10.3
-def _max_wall_stiffness(b, B, T):
-    from ...frequency import virtual_wall_max_stiffness
+def _max_sampling_period(b, K, B):
+    # Colgate & Schenkel (1997): the sampled wall is passive iff b > K T/2 + |B|, i.e. T < 2 (b - |B|)/K
+    return max(0.0, 2.0 * (b - abs(B)) / K)
 
-    return float(virtual_wall_max_stiffness(B=B, T=T, b=b))
+
+def _ex2_cases_fixed() -> list[Case]:
+    fixed = [(2.0, 2000.0, 0.5, "positive virtual damping"), (1.0, 5000.0, -0.3, "negative virtual damping"),
+             (5.0, 1e4, 1.0, "a stiffer wall on a more damped device"),
+             (0.5, 1000.0, 0.8, "|B| > b: no sampling period is short enough"),
+             (2.0, 4000.0, -2.0, "|B| = b: still no sampling period is short enough")]
+    return [Case(name=f"b = {b:g} N s/m, K = {K:g} N/m, B = {B:g} N s/m", args=(b, K, B), description=d)
+            for b, K, B, d in fixed]
 
 
-def _ex2_cases(rng) -> list[Case]:
-    fixed = [(2.0, 0.5, 1e-3, "positive virtual damping"), (1.0, -0.3, 1e-3, "negative virtual damping"),
-             (5.0, 1.0, 5e-4, "a faster sampling rate (2 kHz)"),
-             (0.5, 0.8, 1e-3, "|B| > b: no stiffness is passive")]
-    cases = [Case(name=f"b = {b:g} N s/m, B = {B:g} N s/m, T = {T * 1e3:g} ms", args=(b, B, T), description=d)
-             for b, B, T, d in fixed]
-    for i in range(2):
+def _ex2_cases_random(rng, n: int = 4) -> list[Case]:
+    cases = []
+    for i in range(n):
         b = float(rng.uniform(0.5, 10.0))
-        B = float(rng.uniform(-0.8, 0.8) * b)
-        T = float(rng.choice([2e-4, 5e-4, 1e-3, 2e-3]))
-        cases.append(Case(name=f"random #{i + 1}: b = {b:.3g} N s/m, B = {B:.3g} N s/m, T = {T * 1e3:g} ms",
-                          args=(b, B, T), description="seeded random parameters"))
+        K = float(10 ** rng.uniform(2.5, 4.5))
+        # the last one with |B| > b: the impossible branch is graded on fresh numbers too
+        B = float(rng.uniform(-0.8, 0.8) * b) if i < n - 1 else float(rng.choice([-1.0, 1.0]) *
+                                                                       rng.uniform(1.05, 2.0) * b)
+        cases.append(Case(name=f"random #{i + 1}: b = {b:.3g} N s/m, K = {K:.4g} N/m, B = {B:.3g} N s/m",
+                          args=(b, K, B), description="drawn at grading time"))
     return cases
 
 
-def _w_no_two(b, B, T):
-    return max(0.0, (b - abs(B)) / T)
+def _impossible(case) -> bool:
+    b, _, B = case.args
+    return b <= abs(B)
 
 
-def _w_ignore_B(b, B, T):
-    return 2.0 * b / T
+def _none_in_impossible(expected, got, case) -> bool:
+    return got is None and _impossible(case)
 
 
-def _w_signed_B(b, B, T):
-    return max(0.0, 2.0 * (b - B) / T)
+def _example_none(expected, case):
+    return None if _impossible(case) else expected
 
 
-def _w_no_clamp(b, B, T):
-    return 2.0 * (b - abs(B)) / T
+def _w_no_two(b, K, B):
+    return max(0.0, (b - abs(B)) / K)
 
 
-def _w_B_added(b, B, T):
-    return 2.0 * (b + abs(B)) / T
+def _w_ignore_B(b, K, B):
+    return 2.0 * b / K
+
+
+def _w_signed_B(b, K, B):
+    return max(0.0, 2.0 * (b - B) / K)
+
+
+def _w_no_clamp(b, K, B):
+    return 2.0 * (b - abs(B)) / K
+
+
+def _w_B_added(b, K, B):
+    return 2.0 * (b + abs(B)) / K
+
+
+def _w_inverted(b, K, B):
+    return K / (2.0 * (b - abs(B))) if b > abs(B) else 0.0
 
 
 EX2 = Exercise(
     id="10.3",
-    title="Largest passive stiffness of a sampled virtual wall",
+    title="Longest sampling period of a passive virtual wall",
     points=2,
-    answer_name="max_wall_stiffness",
+    answer_name="max_sampling_period",
     kind="function",
-    cases=_ex2_cases,
-    reference=_max_wall_stiffness,
-    compare=Compare(rtol=1e-6, atol=1e-9, units="N/m"),
+    cases=_ex2_cases_fixed(),
+    random_cases=_ex2_cases_random,
+    reference=_max_sampling_period,
+    compare=Compare(rtol=1e-6, atol=1e-12, units="s"),
+    shortcuts=("impedlib.frequency.virtual_wall_max_stiffness", "impedlib.frequency.virtual_wall_is_passive"),
     mistakes=[
+        Mistake(name="returned None when no period works",
+                hint="Your function returns None in the branch b <= |B|, where no sampling period, however "
+                     "short, makes the wall passive. Return 0.0 there, as the exercise says.",
+                predicate=_none_in_impossible, example=_example_none),
         Mistake(name="missing factor 2",
-                hint="Solve Colgate & Schenkel's condition b > K T/2 + |B| for K carefully: dividing by "
-                     "T/2 puts a factor 2 in the answer.",
+                hint="Solve Colgate & Schenkel's condition for T one step at a time: the sampling period "
+                     "enters it through half a period.",
                 wrong=_w_no_two),
-        Mistake(name="T in ms",
-                hint="T is the sampling period in seconds (1 kHz: T = 0.001 s). Using milliseconds makes "
-                     "K_max 1000 times too small.",
-                predicate=scaled(1e-3)),
+        Mistake(name="period in ms",
+                hint="Return the period in seconds (1 kHz: T = 0.001 s), not in milliseconds.",
+                predicate=scaled(1e3)),
         Mistake(name="ignoring B",
-                hint="The wall's virtual damper B (in either sign) uses up part of the device damping b: "
-                     "K_max = 2 (b - |B|)/T.",
+                hint="The wall's virtual damper B (in either sign) uses up part of the device damping b: it "
+                     "belongs in the condition of section 5.",
                 wrong=_w_ignore_B),
         Mistake(name="B instead of |B|",
-                hint="A negative virtual damping does not help: the condition uses |B|, so "
-                     "K_max = 2 (b - |B|)/T.",
+                hint="A negative virtual damping does not help: the condition of section 5 uses the size of "
+                     "B, whatever its sign.",
                 wrong=_w_signed_B),
-        Mistake(name="negative stiffness returned",
-                hint="When b <= |B| no positive stiffness is passive: return 0, not a negative number.",
+        Mistake(name="negative period returned",
+                hint="When b <= |B| no positive sampling period is passive: return 0.0, not a negative "
+                     "number.",
                 wrong=_w_no_clamp),
         Mistake(name="|B| added",
-                hint="The virtual damper does not add to the physical one here: the condition is "
-                     "b > K T/2 + |B|, so |B| is subtracted from b.",
+                hint="The virtual damper does not add to the physical one here: in the condition it takes "
+                     "away from b.",
                 wrong=_w_B_added),
+        Mistake(name="reciprocal returned",
+                hint="Check the units of your result: K/(damping) is in 1/s, a rate, not a period. Solve the "
+                     "condition for T itself.",
+                wrong=_w_inverted),
     ],
-    hint="Solve the passivity condition of section 5 (Colgate & Schenkel 1997) for the stiffness K, and "
-         "treat the case where no positive K satisfies it as the exercise says.",
+    hint="Solve the passivity condition of section 5 (Colgate & Schenkel 1997) for the sampling period T, "
+         "and treat the case where no positive T satisfies it as the exercise says.",
 )
 
 
@@ -207,7 +252,7 @@ def _coupled_poles(m, K, B, tau, k_e):
     return np.asarray(poles, dtype=complex)
 
 
-def _ex3_cases(rng) -> list[Case]:
+def _ex3_cases_fixed() -> list[Case]:
     fixed = [(2.0, 200.0, 30.0, 0.05, 1e4, "passive port (B > K tau) against a stiff spring"),
              (2.0, 2000.0, 30.0, 0.05, 1e3, "non-passive port (B < K tau): a pole crosses into the right "
                                            "half-plane"),
@@ -215,7 +260,12 @@ def _ex3_cases(rng) -> list[Case]:
     cases = [Case(name=f"m = {m:g} kg, K = {K:g} N/m, B = {B:g} N s/m, tau = {tau * 1e3:g} ms, "
                        f"k_e = {k_e:g} N/m", args=(m, K, B, tau, k_e), description=d)
              for m, K, B, tau, k_e, d in fixed]
-    for i in range(2):
+    return cases
+
+
+def _ex3_cases_random(rng, n: int = 3) -> list[Case]:
+    cases = []
+    for i in range(n):
         m = float(rng.uniform(0.5, 5.0))
         K = float(10 ** rng.uniform(2, 3.5))
         B = float(rng.uniform(5.0, 60.0))
@@ -223,7 +273,7 @@ def _ex3_cases(rng) -> list[Case]:
         k_e = float(10 ** rng.uniform(2, 5))
         cases.append(Case(name=f"random #{i + 1}: m = {m:.3g} kg, K = {K:.4g} N/m, B = {B:.3g} N s/m, "
                                f"tau = {tau * 1e3:.3g} ms, k_e = {k_e:.4g} N/m", args=(m, K, B, tau, k_e),
-                          description="seeded random parameters"))
+                          description="drawn at grading time"))
     return cases
 
 
@@ -264,6 +314,12 @@ def _w_ascending(m, K, B, tau, k_e):
     return _roots([K + k_e, B + tau * k_e, m, tau * m])
 
 
+def _w_common_factor(m, K, B, tau, k_e):
+    # zeros of Z_robot + Z_env added as fractions without cancelling the common factor s of the
+    # denominators: the numerator keeps an extra root at s = 0
+    return _roots([tau * m, m, B + tau * k_e, K + k_e, 0.0])
+
+
 def _w_env_lagged(m, K, B, tau, k_e):
     # the environment's spring put behind the actuator lag, like the controller's
     return _roots([tau * m, m, B, K + k_e])
@@ -275,22 +331,30 @@ EX3 = Exercise(
     points=2,
     answer_name="coupled_poles",
     kind="function",
-    cases=_ex3_cases,
+    cases=_ex3_cases_fixed(),
+    random_cases=_ex3_cases_random,
     reference=_coupled_poles,
     compare=_compare_poles,
+    shortcuts=("impedlib.frequency.coupled_stability",),
     mistakes=[
         Mistake(name="sign of f_int",
                 hint="The spring pushes the robot back: f_int = -k_e x. It adds to the stiffness; you "
                      "subtracted it.",
                 wrong=_w_sign),
         Mistake(name="actuator lag ignored",
-                hint="With the lag the coupled system is of third order: multiply m s^2 + k_e by "
-                     "(tau s + 1) before adding B s + K.",
+                hint="The lag adds a state: the coupled system is of third order. Keep the lag in the "
+                     "controller's force and clear its denominator from the whole force balance.",
                 wrong=_w_no_lag),
         Mistake(name="environment ignored",
                 hint="Couple the port to the spring (section 4): the spring's force acts on the mass, so "
                      "k_e must appear in the characteristic polynomial, not only the robot's terms.",
                 wrong=_w_no_env),
+        Mistake(name="common factor not cancelled",
+                hint="You have one root too many, at s = 0. Adding the two impedances as fractions leaves a "
+                     "factor s common to numerator and denominator; it is not a pole of the coupled system. "
+                     "Cancel common factors before taking the zeros (ct.minreal does it, as in section 4's "
+                     "admittance port), or write the force balance of section 4 directly.",
+                wrong=_w_common_factor),
         Mistake(name="np.roots coefficients in ascending order",
                 hint="np.roots takes the coefficients from the HIGHEST power of s down to the constant; "
                      "you gave them from the constant up (that returns the reciprocals of the poles).",
@@ -300,8 +364,9 @@ EX3 = Exercise(
                      "directly, without the lag.",
                 wrong=_w_env_lagged),
     ],
-    hint="Write m s^2 X = (force of the lagged controller) + (force of the spring), clear the fraction and "
-         "collect powers of s (section 4); np.roots wants the coefficients from the highest power down.",
+    hint="Write the force balance on the mass with the lagged controller force and the spring force "
+         "(section 4), clear the fraction and collect powers of s; or add the two velocity-form "
+         "impedances and take the zeros after cancelling common factors.",
 )
 
 EXERCISES = [EX1, EX2, EX3]
