@@ -1,26 +1,33 @@
 """One sandboxed Jupyter kernel for the batch grader (private).
 
 :class:`Kernel` starts a fresh IPython kernel (``ipykernel``) through ``jupyter_client``'s
-``KernelManager``, with
+``KernelManager``, confined as :mod:`.sandbox` describes (bubblewrap, the unprivileged-user fallback,
+or nothing with ``--no-sandbox``), with
 
-- resource limits set on the kernel process before it starts: address space (``RLIMIT_AS``, so a memory
-  blow-up raises ``MemoryError`` or kills only the kernel), size of any file it writes
-  (``RLIMIT_FSIZE``) and no core dumps. The limits are applied by a tiny launcher (``python -c``) that
-  calls :func:`resource.setrlimit` and then ``exec``\\ s the kernel, so no ``preexec_fn`` runs in a
-  threaded parent;
-- a working directory chosen by the caller (a temporary directory holding only a copy of the
-  submission).
+- its own private folder (connection file, ipc sockets, IPython profile): the kernel talks over unix
+  sockets (``transport="ipc"``) because its network namespace is empty, and no other kernel can see
+  the folder;
+- a scrubbed environment (:func:`kernel_environment`: a short list of variables, ``HOME`` = the
+  working directory);
+- per-process limits set by the launcher before the kernel starts: address space (``RLIMIT_AS``, so a
+  memory blow-up raises ``MemoryError``), size of any file it writes (``RLIMIT_FSIZE``), no core dumps;
+- a cgroup shared by the kernel and all its children (memory, memory + swap, number of tasks) that is
+  frozen, killed and removed when the kernel is restarted or closed;
+- a cap on the size of any message it sends (``zmq.MAXMSGSIZE``), so it cannot make the grading process
+  hold a gigantic message.
 
 :meth:`Kernel.run` executes one cell with a deadline and returns a :class:`CellOutcome`: the status
 (``"ok"``, ``"error"``, ``"timeout"``, ``"dead"``), the cell's error, its text output truncated to a
 fixed budget (output past the budget is counted and dropped as it arrives, so a cell printing gigabytes
 costs time, bounded by the deadline, but no memory), and the display payloads of one chosen MIME type.
-On a timeout the kernel is interrupted (SIGINT); a kernel that ignores the interrupt is killed and
-restarted, and a dead kernel can be restarted with :meth:`Kernel.restart`.
+On a timeout the kernel is interrupted (an ``interrupt_request`` message: the kernel sits in its own
+session, out of reach of signals to the launcher's process group); a kernel that ignores the interrupt
+is killed and restarted, and a dead kernel can be restarted with :meth:`Kernel.restart`.
 """
 
 from __future__ import annotations
 
+import functools
 import os
 import queue
 import re
@@ -30,19 +37,15 @@ import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
-from typing import Any
 
-__all__ = ["Kernel", "CellOutcome", "kernel_command", "kernel_environment", "LAUNCHER", "KERNEL_ENV"]
+from . import sandbox
+from .sandbox import Cgroup, Policy
 
-#: the launcher run as ``python -c LAUNCHER AS_BYTES FSIZE_BYTES PROGRAM ARGS...``
-LAUNCHER = (
-    "import os, resource, sys\n"
-    "a, f = int(sys.argv[1]), int(sys.argv[2])\n"
-    "if a > 0: resource.setrlimit(resource.RLIMIT_AS, (a, a))\n"
-    "if f > 0: resource.setrlimit(resource.RLIMIT_FSIZE, (f, f))\n"
-    "resource.setrlimit(resource.RLIMIT_CORE, (0, 0))\n"
-    "os.execv(sys.argv[3], sys.argv[3:])\n"
-)
+__all__ = ["Kernel", "CellOutcome", "kernel_command", "kernel_environment", "KERNEL_ENV",
+           "MAX_MESSAGE_BYTES"]
+
+#: the largest message (bytes) a kernel may send the grading process; a larger one drops the connection
+MAX_MESSAGE_BYTES = 32 * 2**20
 
 # environment every grading kernel gets (one BLAS thread per kernel: --jobs N kernels share the cores)
 KERNEL_ENV = {
@@ -52,55 +55,87 @@ KERNEL_ENV = {
     "MPLBACKEND": "Agg",
     "PYDEVD_DISABLE_FILE_VALIDATION": "1",
     "PYTHONDONTWRITEBYTECODE": "1",
+    "LANG": "C.UTF-8",
 }
 
+# the only variables of the grading process a kernel sees (the interpreter and import paths)
+_PASSED = ("PATH", "PYTHONPATH", "VIRTUAL_ENV", "CONDA_PREFIX", "LC_ALL", "LC_CTYPE", "TZ", "SYSTEMROOT")
 
 # environment variables never passed to a kernel (a submission could read and leak them)
 _SECRET_NAME = re.compile(r"TOKEN|SECRET|PASSW|CREDENTIAL|API_?KEY|ACCESS_?KEY|PRIVATE_?KEY|AUTH", re.IGNORECASE)
 
 
 def kernel_environment(extra: dict | None = None, base: dict | None = None) -> dict:
-    """The environment of a grading kernel: this process's, minus secret-looking variables, plus
-    :data:`KERNEL_ENV` and ``extra``.
+    """The environment of a grading kernel: a few variables of this process's (``PATH``,
+    ``PYTHONPATH``, locale...; never a secret-looking one), plus :data:`KERNEL_ENV` and ``extra``.
 
     Examples
     --------
-    >>> env = kernel_environment(base={"PATH": "/bin", "GITHUB_TOKEN": "x", "AWS_SECRET_ACCESS_KEY": "y"})
-    >>> sorted(k for k in env if k in ("PATH", "GITHUB_TOKEN", "AWS_SECRET_ACCESS_KEY"))
+    >>> env = kernel_environment(base={"PATH": "/bin", "GITHUB_TOKEN": "x", "SSH_AUTH_SOCK": "/s"})
+    >>> sorted(k for k in env if k in ("PATH", "GITHUB_TOKEN", "SSH_AUTH_SOCK"))
     ['PATH']
     """
     base = dict(os.environ if base is None else base)
-    env = {k: v for k, v in base.items() if not _SECRET_NAME.search(k)}
+    env = {k: base[k] for k in _PASSED if k in base and not _SECRET_NAME.search(k)}
     env.update(KERNEL_ENV)
     env.update(extra or {})
     return env
 
 
-def kernel_command(connection_file: str, *, memory_limit: int = 0, file_size_limit: int = 0,
-                   python: str | None = None) -> list[str]:
-    """The command line that starts a resource-limited IPython kernel.
-
-    Parameters
-    ----------
-    connection_file : str
-        Path of the kernel's connection file (written by the kernel manager).
-    memory_limit : int
-        Address-space limit of the kernel process in bytes (0: none).
-    file_size_limit : int
-        Largest file the kernel may write, in bytes (0: none).
-    python : str, optional
-        Interpreter of the kernel (default: this one).
+def kernel_command(connection_file: str, *, python: str | None = None) -> list[str]:
+    """The command line of the IPython kernel itself (the launcher and the sandbox wrap it).
 
     Examples
     --------
-    >>> cmd = kernel_command("/tmp/k.json", memory_limit=2**31)
-    >>> cmd[3:5], cmd[-3:-1]
-    (['2147483648', '0'], ['-f', '/tmp/k.json'])
+    >>> kernel_command("/tmp/k.json")[3:5]
+    ['-f', '/tmp/k.json']
     """
     python = python or sys.executable
-    return [python, "-c", LAUNCHER, str(int(memory_limit)), str(int(file_size_limit)),
-            python, "-m", "ipykernel_launcher", "-f", connection_file,
-            "--HistoryManager.hist_file=:memory:"]   # the student's code stays out of ~/.ipython
+    # no history file (the student's code stays out of ~/.ipython); no parent poller: in its own pid
+    # namespace the kernel's parent is pid 1, which ipykernel would take for a dead parent
+    # (--die-with-parent and the cgroup end it instead)
+    return [python, "-m", "ipykernel_launcher", "-f", connection_file, "--IPKernelApp.parent_handle=0",
+            "--HistoryManager.hist_file=:memory:"]
+
+
+def _rlimits(memory_limit: int, file_size_limit: int, mode: str, max_processes: int) -> list:
+    out = [("RLIMIT_CORE", 0)]
+    if memory_limit > 0:
+        out.append(("RLIMIT_AS", int(memory_limit)))
+    if file_size_limit > 0:
+        out.append(("RLIMIT_FSIZE", int(file_size_limit)))
+    if mode == "user":
+        out.append(("RLIMIT_NPROC", int(max_processes)))   # the kernel's uid is its own: counts its tree
+    return out
+
+
+def _give(path: str, uid: int) -> None:
+    """Hand ``path`` (and what is in it) to ``uid``: the kernel works there."""
+    for dirpath, dirnames, filenames in os.walk(path):
+        os.chown(dirpath, uid, uid)
+        for f in filenames:
+            os.chown(os.path.join(dirpath, f), uid, uid, follow_symlinks=False)
+
+
+@functools.cache
+def _manager_class():
+    # jupyter_client is the optional ``lab`` extra: imported on first use (the runner warms it up)
+    from jupyter_client.manager import KernelManager
+
+    class SandboxedKernelManager(KernelManager):
+        """A KernelManager whose kernel command goes through the sandbox and is interrupted by message."""
+
+        impedlib_argv = None      # callable(connection_file) -> argv, set per kernel
+
+        def format_kernel_cmd(self, extra_arguments=None):  # noqa: D401 - jupyter_client hook
+            return self.impedlib_argv(os.path.realpath(self.connection_file))
+
+        def interrupt_kernel(self):  # noqa: D401 - jupyter_client API
+            msg = self.session.msg("interrupt_request", content={})
+            self._connect_control_socket()
+            self.session.send(self._control_socket, msg)
+
+    return SandboxedKernelManager
 
 
 @dataclass
@@ -142,18 +177,19 @@ def _strip_ansi(text: str) -> str:
 
 
 class Kernel:
-    """A fresh, resource-limited IPython kernel in a given working directory.
+    """A fresh, confined, resource-limited IPython kernel in a given working directory.
 
     Parameters
     ----------
     cwd : str or os.PathLike
-        Working directory of the kernel.
+        Working directory of the kernel (handed to the kernel's unprivileged uid when sandboxed).
     memory_limit : int
-        Address-space limit in bytes (0: none).
+        Bytes: address-space limit of each process, and memory limit of the kernel's cgroup (all its
+        processes together); 0: none.
     file_size_limit : int
         Largest file the kernel may write, in bytes (0: none).
     env : dict, optional
-        Extra environment variables for the kernel (on top of this process's environment).
+        Extra environment variables for the kernel (on top of :func:`kernel_environment`).
     watch_mime : str, optional
         MIME type whose display payloads :meth:`run` returns.
     output_budget : int
@@ -162,6 +198,8 @@ class Kernel:
         Seconds to wait for the kernel to answer after starting.
     interrupt_grace : float
         Seconds a timed-out cell gets to stop after the interrupt before the kernel is restarted.
+    policy : Policy, optional
+        How the kernel is confined (default: :func:`impedlib.grading.sandbox.active_policy`).
 
     Examples
     --------
@@ -172,7 +210,7 @@ class Kernel:
 
     def __init__(self, cwd, *, memory_limit: int = 0, file_size_limit: int = 0, env: dict | None = None,
                  watch_mime: str | None = None, output_budget: int = 20_000, startup_timeout: float = 60.0,
-                 interrupt_grace: float = 2.0):
+                 interrupt_grace: float = 2.0, policy: Policy | None = None):
         self.cwd = os.fspath(cwd)
         self.memory_limit = int(memory_limit)
         self.file_size_limit = int(file_size_limit)
@@ -181,46 +219,83 @@ class Kernel:
         self.output_budget = int(output_budget)
         self.startup_timeout = float(startup_timeout)
         self.interrupt_grace = float(interrupt_grace)
+        self.policy = policy
         self.km = None
         self.kc = None
         self.starts = 0
-        self._ipython_dir: str | None = None
+        self.rundir: str | None = None
+        self.cgroup: Cgroup | None = None
+
+    @property
+    def mode(self) -> str:
+        """The protection this kernel runs under (``"bwrap"``, ``"user"`` or ``"none"``)."""
+        return (self.policy or sandbox.active_policy()).mode
 
     # -- lifecycle ------------------------------------------------------------------------------------
     def start(self) -> None:
-        """Start the kernel process and wait until it answers."""
-        from jupyter_client.manager import KernelManager
+        """Start the kernel process (confined) and wait until it answers."""
+        import zmq  # noqa: PLC0415 - pyzmq comes with the optional jupyter_client (the runner warms it up)
 
-        limits = (self.memory_limit, self.file_size_limit)
-
-        class _LimitedKernelManager(KernelManager):
-            def format_kernel_cmd(self, extra_arguments=None):  # noqa: D401 - jupyter_client hook
-                return kernel_command(os.path.realpath(self.connection_file), memory_limit=limits[0],
-                                      file_size_limit=limits[1])
-
+        policy = self.policy or sandbox.active_policy()
+        root = os.name == "posix" and os.geteuid() == 0
+        uid = None
+        if policy.mode == "bwrap" and root:
+            uid = sandbox.NOBODY
+        elif policy.mode == "user":
+            uid = sandbox.next_user_uid()
+        self.rundir = tempfile.mkdtemp(prefix="impedlib-kernel-")
+        for sub in ("ipython", "jupyter", "mpl"):
+            os.mkdir(os.path.join(self.rundir, sub))
+        if uid is not None:
+            _give(self.rundir, uid)
+            _give(self.cwd, uid)
+        if policy.use_cgroups and sandbox.cgroups_available():
+            self.cgroup = Cgroup(self.memory_limit, policy.max_processes)
         env = kernel_environment(self.extra_env)
-        if "IPYTHONDIR" not in self.extra_env:
-            # an empty IPython profile: no startup files or history of the grading user's profile
-            if self._ipython_dir is None:
-                self._ipython_dir = tempfile.mkdtemp(prefix="impedlib-ipython-")
-            env["IPYTHONDIR"] = self._ipython_dir
-        km = _LimitedKernelManager(kernel_name="python3")
-        km.start_kernel(cwd=self.cwd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        env.setdefault("HOME", self.cwd)
+        env.setdefault("IPYTHONDIR", os.path.join(self.rundir, "ipython"))
+        env.setdefault("JUPYTER_CONFIG_DIR", os.path.join(self.rundir, "jupyter"))
+        env.setdefault("JUPYTER_DATA_DIR", os.path.join(self.rundir, "jupyter"))
+        env.setdefault("JUPYTER_RUNTIME_DIR", os.path.join(self.rundir, "jupyter"))
+        env.setdefault("MPLCONFIGDIR", os.path.join(self.rundir, "mpl"))
+        env["TMPDIR"] = "/tmp" if policy.mode == "bwrap" else self.cwd
+        roots = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
+        rlimits = _rlimits(self.memory_limit, self.file_size_limit, policy.mode, policy.max_processes)
+        workdir, rundir, cgroup = self.cwd, self.rundir, self.cgroup
+
+        def argv(connection_file: str) -> list[str]:
+            if uid is not None:
+                os.chown(connection_file, uid, uid)
+            return sandbox.kernel_argv(kernel_command(connection_file), policy=policy, workdir=workdir,
+                                       rundir=rundir, uid=uid, cgroup=cgroup, rlimits=rlimits,
+                                       extra_roots=roots)
+
+        km = _manager_class()(kernel_name="python3", transport="ipc", ip=os.path.join(self.rundir, "ipc"))
+        km.connection_file = os.path.join(self.rundir, "kernel.json")
+        km.impedlib_argv = argv
+        km.context.setsockopt(zmq.MAXMSGSIZE, MAX_MESSAGE_BYTES)
+        # IMPEDLIB_KERNEL_LOG=FILE: append the kernels' own output there (debugging the sandbox)
+        log = os.environ.get("IMPEDLIB_KERNEL_LOG")
+        sink = open(log, "ab") if log else subprocess.DEVNULL   # noqa: SIM115 - closed below
+        try:
+            km.start_kernel(cwd=self.cwd, env=env, stdout=sink, stderr=sink)
+        except Exception:
+            self._cleanup(km, None)
+            raise
+        finally:
+            if log:
+                sink.close()
         kc = km.client()
         kc.start_channels()
         try:
             kc.wait_for_ready(timeout=self.startup_timeout)
         except Exception:
-            kc.stop_channels()
-            km.shutdown_kernel(now=True)
+            self._cleanup(km, kc)
             raise
         self.km, self.kc = km, kc
         self.starts += 1
 
-    def shutdown(self) -> None:
-        """Stop the kernel (immediately) and close the channels; safe to call twice."""
-        kc, km = self.kc, self.km
-        self.kc = self.km = None
+    def _cleanup(self, km, kc) -> None:
         if kc is not None:
             try:
                 kc.stop_channels()
@@ -238,13 +313,27 @@ class Kernel:
                 km.cleanup_resources()
             except Exception:  # noqa: BLE001
                 pass
+            try:
+                km.context.destroy(linger=0)
+            except Exception:  # noqa: BLE001
+                pass
+        # every process the kernel started, in whatever session, dies with its cgroup
+        cgroup, self.cgroup = self.cgroup, None
+        if cgroup is not None:
+            cgroup.destroy()
+        rundir, self.rundir = self.rundir, None
+        if rundir is not None:
+            shutil.rmtree(rundir, ignore_errors=True)
+
+    def shutdown(self) -> None:
+        """Stop the kernel and everything it started, close the channels; safe to call twice."""
+        kc, km = self.kc, self.km
+        self.kc = self.km = None
+        self._cleanup(km, kc)
 
     def close(self) -> None:
-        """Shut the kernel down and remove its private IPython profile folder."""
+        """Shut the kernel down and remove its private folder."""
         self.shutdown()
-        if self._ipython_dir is not None:
-            shutil.rmtree(self._ipython_dir, ignore_errors=True)
-            self._ipython_dir = None
 
     def restart(self) -> None:
         """Replace the kernel by a fresh one (after a death or an unanswered interrupt)."""
@@ -339,10 +428,3 @@ class Kernel:
             out.text = "".join(pieces)
         out.elapsed = time.monotonic() - t0
         return out
-
-
-def _selftest() -> dict[str, Any]:  # pragma: no cover - manual check
-    import tempfile
-
-    with tempfile.TemporaryDirectory() as d, Kernel(d, memory_limit=2**31) as k:
-        return {"ok": k.run("print(1+1)", 10).text, "loop": k.run("while True: pass", 1).status}

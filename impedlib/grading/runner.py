@@ -14,6 +14,13 @@ What it guarantees (see ``docs/grading.md`` for the instructor's guide and the l
 - the verdict is computed here, by :func:`impedlib.grading.judge`, from the outputs the kernel returns:
   nothing the notebook prints or patches can raise a score;
 - per-exercise and per-notebook time limits, a memory limit on the kernel, restarts after a crash;
+- every kernel runs in a sandbox (:mod:`.sandbox`: bubblewrap, no network, its own pid namespace, uid
+  nobody, read-only file system, submissions/solutions/specs/reports masked, a cgroup for all its
+  processes); without bubblewrap the command refuses unless ``--no-sandbox`` is given;
+- this process imports everything before the first kernel starts and then refuses any import, decodes
+  kernel payloads with bounds, runs under a memory limit of its own (the command line) and accepts only
+  regular files under a size cap (FIFOs, devices and symlinks leaving the folder get a reason);
+- reports are written atomically, after every kernel and every process it started is gone;
 - unreadable files get a per-submission error, the batch goes on, and the exit status is 1.
 
 The Python entry point is :func:`grade`.
@@ -22,17 +29,49 @@ The Python entry point is :func:`grade`.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import os
+import resource
+import shutil
+import stat
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Iterable
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
-from ._grade import GradeConfig, grade_submission
+from ..errors import ImpedlibError, ParameterError
+from . import _plan, sandbox
+from ._grade import GradeConfig, _base_report, grade_submission
 from ._reports import gradescope_results, summary_table, write_csv, write_json
 
-__all__ = ["grade", "find_submissions", "default_lectures", "add_arguments", "run", "GradeConfig"]
+__all__ = ["grade", "find_submissions", "read_submission", "SubmissionRefusedError", "default_lectures",
+           "add_arguments", "run", "GradeConfig", "MAX_SUBMISSION_BYTES", "WARM_UP"]
+
+#: the largest submission file accepted (bytes)
+MAX_SUBMISSION_BYTES = 32 * 2**20
+
+#: modules the grading process imports before the first kernel starts (then it refuses any import)
+WARM_UP = (
+    "jupyter_client", "jupyter_client.manager", "jupyter_client.blocking", "jupyter_client.blocking.client",
+    "jupyter_client.client", "jupyter_client.channels", "jupyter_client.connect", "jupyter_client.kernelspec",
+    "jupyter_client.launcher", "jupyter_client.localinterfaces", "jupyter_client.session",
+    "jupyter_client.provisioning", "jupyter_client.provisioning.local_provisioner",
+    "jupyter_client.provisioning.factory", "jupyter_client.managerabc", "jupyter_client.restarter",
+    "jupyter_client.ioloop", "jupyter_core.paths", "zmq", "zmq.asyncio", "asyncio", "queue", "json", "uuid",
+    "hmac", "secrets", "signal", "subprocess", "importlib.metadata", "entrypoints", "platformdirs",
+    "impedlib.grading", "impedlib.grading._reports", "numpy", "numpy.linalg", "numpy.random",
+)
+
+
+#: address-space limit of the grading process (``impedlib grade``), MiB
+GRADER_MEMORY_MB = 8192
+
+
+class SubmissionRefusedError(ImpedlibError, OSError):
+    """A submission path is not a regular file under the size cap inside its folder."""
 
 
 def default_lectures() -> Path:
@@ -59,25 +98,116 @@ def find_submissions(paths: Iterable[str | os.PathLike]) -> list[Path]:
     >>> find_submissions([])
     []
     """
-    out: list[Path] = []
+    return [p for p, _ in _discover(paths)]
+
+
+def _discover(paths: Iterable[str | os.PathLike]) -> list[tuple[Path, Path | None]]:
+    """``(notebook, the folder it was found in or None)`` for every submission below ``paths``.
+
+    Entries that are not plain files (a FIFO, a device, a symlink) are kept, so they get a report saying
+    why they were refused; folders are walked without following symlinks.
+    """
+    out: list[tuple[Path, Path | None]] = []
     for p in paths:
         p = Path(p)
-        if p.is_dir():
-            out.extend(sorted(q for q in p.rglob("*.ipynb")
-                              if ".ipynb_checkpoints" not in q.parts and q.is_file()))
+        if p.is_dir() and not p.is_symlink():
+            found = []
+            for dirpath, dirnames, filenames in os.walk(p):      # does not follow symlinked folders
+                dirnames[:] = sorted(d for d in dirnames if d != ".ipynb_checkpoints")
+                found += [Path(dirpath) / f for f in filenames if f.endswith(".ipynb")]
+                found += [Path(dirpath) / d for d in os.listdir(dirpath)
+                          if d.endswith(".ipynb") and os.path.islink(Path(dirpath) / d) and d not in filenames]
+            out.extend((q, p) for q in sorted(found))
         else:
-            out.append(p)
-    seen: set[Path] = set()
+            out.append((p, None))
+    seen: set[str] = set()
     unique = []
-    for p in out:
-        key = p.resolve() if p.exists() else p
+    for p, root in out:
+        key = os.path.abspath(p)
         if key not in seen:
             seen.add(key)
-            unique.append(p)
+            unique.append((p, root))
     return unique
 
 
-def _preload(paths: list[Path], config: GradeConfig) -> list[Path]:
+def read_submission(path: str | os.PathLike, root: str | os.PathLike | None = None, *,
+                    max_bytes: int = MAX_SUBMISSION_BYTES) -> bytes:
+    """The bytes of a submission, refused unless it is a regular file under ``max_bytes`` in ``root``.
+
+    The file is opened with ``O_NOFOLLOW | O_NONBLOCK`` (a FIFO cannot block, a symlink is not
+    followed) and checked with ``fstat`` before anything is read.
+
+    Parameters
+    ----------
+    path : path
+        The submission.
+    root : path, optional
+        The submissions folder it was found in: its real path must stay inside.
+    max_bytes : int
+        The size cap, bytes.
+
+    Raises
+    ------
+    SubmissionRefusedError
+        With the reason (symlink, FIFO, device, too large, outside the folder, unreadable).
+
+    Examples
+    --------
+    >>> try:
+    ...     read_submission("/dev/zero")
+    ... except SubmissionRefusedError as exc:
+    ...     print(exc)
+    not a regular file (a character device); submit the .ipynb file itself
+    """
+    path = os.fspath(path)
+    if root is not None:
+        real, top = os.path.realpath(path), os.path.realpath(root)
+        if os.path.commonpath([real, top]) != top:
+            raise SubmissionRefusedError("a symbolic link that leaves the submissions folder; submit the .ipynb "
+                                         "file itself")
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
+    except OSError as exc:
+        if os.path.islink(path):
+            raise SubmissionRefusedError("a symbolic link, not a notebook; submit the .ipynb file itself") from None
+        raise SubmissionRefusedError(f"cannot read the file: {exc.strerror or exc}") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            kind = ("a FIFO" if stat.S_ISFIFO(st.st_mode) else "a character device" if stat.S_ISCHR(st.st_mode)
+                    else "a block device" if stat.S_ISBLK(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode)
+                    else "a folder" if stat.S_ISDIR(st.st_mode) else "not a file")
+            raise SubmissionRefusedError(f"not a regular file ({kind}); submit the .ipynb file itself")
+        if st.st_size > max_bytes:
+            raise SubmissionRefusedError(f"the file is {st.st_size} bytes, more than the {max_bytes} accepted")
+        chunks, total = [], 0
+        while True:
+            chunk = os.read(fd, 1 << 20)
+            if not chunk:
+                break
+            total += len(chunk)
+            if total > max_bytes:
+                raise SubmissionRefusedError(f"the file is more than the {max_bytes} bytes accepted")
+            chunks.append(chunk)
+        return b"".join(chunks)
+    except OSError as exc:
+        if isinstance(exc, SubmissionRefusedError):
+            raise
+        raise SubmissionRefusedError(f"cannot read the file: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+
+
+def _student(path: Path, root: Path | None) -> str:
+    """The student a submission belongs to: its first folder below the submissions folder, else its stem."""
+    if root is not None:
+        rel = Path(os.path.relpath(path, root))
+        if len(rel.parts) > 1:
+            return rel.parts[0]
+    return path.stem
+
+
+def _preload(datas: list[bytes | None], config: GradeConfig) -> list[Path]:
     """Read the lectures and import the lesson specs before any kernel runs; return the files to watch.
 
     Everything the judging needs is then in this process's memory, so a submission that rewrites
@@ -90,9 +220,9 @@ def _preload(paths: list[Path], config: GradeConfig) -> list[Path]:
 
     lessons = {config.lesson} if config.lesson else set()
     if not config.lesson:
-        for p in paths:
+        for data in datas:
             try:
-                nb = parse_notebook(p.read_bytes())
+                nb = parse_notebook(data or b"")
                 found = notebook_lesson(nb) or infer_lesson(nb)
             except (OSError, SubmissionError):
                 continue
@@ -161,13 +291,15 @@ def grade(submissions: Iterable[str | os.PathLike], *, lesson: str | None = None
           lectures: str | os.PathLike | None = None, jobs: int = 1, timeout: float = 60.0,
           cell_timeout: float = 300.0, notebook_timeout: float = 1800.0, memory_limit_mb: float = 4096,
           kernel_env: dict | None = None, progress: bool = False,
-          on_report: Callable[[dict], None] | None = None) -> list[dict]:
+          on_report: Callable[[dict], None] | None = None, sandbox_mode: str = "bwrap",
+          seed: int | None = None, hide: Iterable[str | os.PathLike] = (), max_processes: int = 256,
+          max_bytes: int = MAX_SUBMISSION_BYTES) -> list[dict]:
     """Grade notebooks; return one report per submission, in the order given.
 
     Parameters
     ----------
     submissions : iterable of path
-        Notebook files (folders are expanded by :func:`find_submissions`).
+        Notebook files, or folders of them (one sub-folder per student: ``ann/02_x.ipynb``).
     lesson : str, optional
         ``"NN"``: grade every submission as this lesson (default: each notebook's
         ``metadata.impedlib.lesson``). A notebook whose metadata names another lesson is refused.
@@ -180,19 +312,36 @@ def grade(submissions: Iterable[str | os.PathLike], *, lesson: str | None = None
     cell_timeout, notebook_timeout : float
         Seconds for one lecture cell, and for a whole notebook.
     memory_limit_mb : float
-        Address-space limit of each kernel in MiB (0: none).
+        Memory of each kernel in MiB: address space of each process, and all its processes together
+        (cgroup); 0: none.
     kernel_env : dict, optional
         Extra environment variables for the kernels.
     progress : bool
         Show a progress bar on stderr.
     on_report : callable, optional
-        Called with each report as soon as it is ready.
+        Called with each report as soon as it is ready (it must not import anything new).
+    sandbox_mode : {"bwrap", "auto", "user", "none"}
+        How kernels are confined (:mod:`impedlib.grading.sandbox`); ``"none"`` puts a warning in every
+        report.
+    seed : int, optional
+        Seed of the hidden random cases (recorded in the reports).
+    hide : iterable of path
+        More paths to mask from the kernels (the report files, say).
+    max_processes : int
+        Tasks one kernel and its children may hold at once.
+    max_bytes : int
+        Largest submission file accepted, bytes.
 
     Returns
     -------
     list of dict
-        Reports (``score``, ``max_score``, ``status``, ``exercises: [{id, score, max_score, status,
-        feedback}]`` ...); see :func:`impedlib.grading._grade.grade_submission`.
+        Reports (``score``, ``max_score``, ``status``, ``student``, ``sandbox``, ``exercises: [{id,
+        score, max_score, status, feedback}]`` ...); see :func:`impedlib.grading._grade.grade_submission`.
+
+    Raises
+    ------
+    impedlib.grading.sandbox.SandboxError
+        The requested sandbox is not available (bubblewrap missing...).
 
     Examples
     --------
@@ -201,9 +350,9 @@ def grade(submissions: Iterable[str | os.PathLike], *, lesson: str | None = None
     (2.0, 'passed')
     """
     from .._validation import as_positive
-    from ..errors import ParameterError
 
-    paths = find_submissions(submissions)
+    found = _discover(submissions)
+    paths = [p for p, _ in found]
     if jobs is None or isinstance(jobs, bool) or int(jobs) != jobs or jobs < 1:
         raise ParameterError(f"jobs must be a positive integer, got {jobs!r}")
     for name, value in (("timeout", timeout), ("cell_timeout", cell_timeout),
@@ -211,21 +360,51 @@ def grade(submissions: Iterable[str | os.PathLike], *, lesson: str | None = None
         as_positive(value, name)
     if memory_limit_mb < 0:
         raise ParameterError(f"memory_limit_mb must be >= 0, got {memory_limit_mb!r}")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+        raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
     if lesson is not None:
         lesson = f"{lesson:02d}" if isinstance(lesson, int) else str(lesson)
         if len(lesson) != 2 or not lesson.isdigit():
             raise ParameterError(f"lesson must look like '02', got {lesson!r}")
+    mode = sandbox.choose_mode(sandbox_mode)
     lectures = Path(lectures) if lectures is not None else default_lectures()
+    extra = {}
+    if seed is not None:
+        if "seed" not in {f.name for f in dataclasses.fields(GradeConfig)}:
+            raise ParameterError("this version of the grader has no seeded random cases (GradeConfig.seed)")
+        extra["seed"] = int(seed)
     config = GradeConfig(lectures=str(lectures.resolve()), lesson=lesson, timeout=float(timeout),
                          cell_timeout=float(cell_timeout), notebook_timeout=float(notebook_timeout),
-                         memory_limit=int(memory_limit_mb * 2**20), kernel_env=kernel_env)
-    watch = _preload(paths, config)
+                         memory_limit=int(memory_limit_mb * 2**20), kernel_env=kernel_env, **extra)
+    # every submission is read ONCE, now, safely; kernels only ever see a private copy of their own
+    datas: list[bytes | None] = []
+    refused: dict[int, str] = {}
+    for i, (p, root) in enumerate(found):
+        try:
+            datas.append(read_submission(p, root, max_bytes=max_bytes))
+        except SubmissionRefusedError as exc:
+            datas.append(None)
+            refused[i] = str(exc)
+    watch = _preload(datas, config)
     before = _snapshot(watch)
     changed: list[str] = []
     bar = _Progress(len(paths), progress)
     reports: list[dict | None] = [None] * len(paths)
+    policy = sandbox.Policy(mode, hidden=_hidden(found, lectures, hide), max_processes=max_processes)
+    warning = None if mode != "none" else ("graded WITHOUT a sandbox (--no-sandbox): the kernel could read "
+                                           "other files and outlive grading; do not trust this grade for "
+                                           "untrusted submissions")
 
     def finish(i: int, rep: dict) -> None:
+        p, root = found[i]
+        rep["submission"] = str(p)
+        rep["name"] = p.stem
+        rep["student"] = _student(p, root)
+        rep["sandbox"] = mode
+        if warning:
+            rep.setdefault("warnings", []).append(warning)
+        if seed is not None:
+            rep.setdefault("seed", int(seed))
         if not changed:
             after = _snapshot(watch)
             changed.extend(sorted(k for k in before if before[k] != after.get(k)))
@@ -240,33 +419,68 @@ def grade(submissions: Iterable[str | os.PathLike], *, lesson: str | None = None
         if on_report is not None:
             on_report(rep)
 
+    copies = tempfile.mkdtemp(prefix="impedlib-submissions-")     # 0700, root's: no kernel sees it
+
+    def one(i: int) -> dict:
+        p = found[i][0]
+        if i in refused:
+            rep = _base_report(p, None)
+            rep.update(status="invalid", error=refused[i])
+            return rep
+        private = Path(copies) / str(i)
+        private.mkdir()
+        copy = private / p.name
+        copy.write_bytes(datas[i])
+        try:
+            return grade_submission(copy, config)
+        finally:
+            shutil.rmtree(private, ignore_errors=True)
+
+    sandbox.warm_up(WARM_UP)
+    old = sandbox.set_active_policy(policy)
     try:
-        if jobs == 1 or len(paths) <= 1:
-            for i, p in enumerate(paths):
-                finish(i, grade_submission(p, config))
-        else:
-            from concurrent.futures import ThreadPoolExecutor, as_completed
-
-            # threads, not processes: the work of a job is waiting on its own kernel process, and
-            # judging is cheap; each thread drives one kernel at a time
-            with ThreadPoolExecutor(max_workers=min(int(jobs), len(paths)),
-                                    thread_name_prefix="impedlib-grade") as pool:
-                futures = {pool.submit(grade_submission, p, config): i for i, p in enumerate(paths)}
-                for fut in as_completed(futures):
-                    i = futures[fut]
-                    try:
-                        rep = fut.result()
-                    except Exception as exc:  # noqa: BLE001 - a worker that died
-                        from ._grade import _base_report
-
-                        rep = _base_report(paths[i], None)
-                        rep.update(status="error", error=f"the grading worker failed: {exc!r}")
-                    finish(i, rep)
+        with sandbox.ImportGuard():
+            if jobs == 1 or len(paths) <= 1:
+                for i in range(len(paths)):
+                    finish(i, one(i))
+            else:
+                # threads, not processes: a spawned worker would import from disk; the work of a job
+                # is waiting on its own kernel process, and judging is cheap
+                with ThreadPoolExecutor(max_workers=min(int(jobs), len(paths)),
+                                        thread_name_prefix="impedlib-grade") as pool:
+                    futures = {pool.submit(one, i): i for i in range(len(paths))}
+                    for fut in as_completed(futures):
+                        i = futures[fut]
+                        try:
+                            rep = fut.result()
+                        except Exception as exc:  # noqa: BLE001 - a worker that died
+                            rep = _base_report(paths[i], None)
+                            rep.update(status="error", error=f"the grading worker failed: {exc!r}")
+                        finish(i, rep)
     finally:
+        sandbox.set_active_policy(old)
+        sandbox.destroy_all()            # nothing a kernel started outlives the batch
+        shutil.rmtree(copies, ignore_errors=True)
         bar.close()
     out = [rep for rep in reports if rep is not None]
     _unique_names(out)
     return out
+
+
+def _hidden(found: list[tuple[Path, Path | None]], lectures: Path, hide: Iterable) -> tuple[str, ...]:
+    """What the kernels must not see: the submissions (folders, else files), the course's secrets
+    (:func:`impedlib.grading._plan.secret_paths`: lesson specs, solutions...), the reports."""
+    out: set[str] = set()
+    for p, root in found:
+        out.add(os.path.abspath(p))
+        out.add(os.path.abspath(root if root is not None else p.parent))
+    course = lectures.resolve().parent
+    out.add(str(course / "solutions"))
+    out.update(str(p) for p in getattr(_plan, "secret_paths", lambda: [])())
+    for h in hide:
+        out.add(os.path.abspath(h))
+        out.add(os.path.abspath(Path(h).parent))
+    return tuple(sorted(out))
 
 
 def _unique_names(reports: list[dict]) -> None:
@@ -308,6 +522,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gradescope", metavar="FILE", default=None,
                         help="Gradescope results.json (the best-scoring notebook counts if there are several)")
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress bar and no summary table")
+    parser.add_argument("--sandbox", choices=("bwrap", "auto", "user", "none"), default="bwrap",
+                        help="how each kernel is confined (default bwrap: bubblewrap, which must be installed; "
+                             "auto: bwrap, else an unprivileged user where namespaces are forbidden)")
+    parser.add_argument("--no-sandbox", action="store_true",
+                        help="run kernels unconfined (trusted notebooks only); every report carries a warning")
+    parser.add_argument("--seed", type=int, default=None, metavar="N",
+                        help="seed of the hidden random cases (recorded in the reports)")
+    parser.add_argument("--max-processes", type=int, default=256, metavar="N",
+                        help="processes and threads one kernel and its children may hold (default 256)")
+    parser.add_argument("--max-size", type=float, default=MAX_SUBMISSION_BYTES / 2**20, metavar="MiB",
+                        help=f"largest submission accepted, MiB (default {MAX_SUBMISSION_BYTES // 2**20})")
+    parser.add_argument("--grader-memory-limit", type=float, default=GRADER_MEMORY_MB, metavar="MiB",
+                        help=f"address-space limit of the grading process itself, MiB (default "
+                             f"{GRADER_MEMORY_MB}; 0 = none)")
 
 
 def _json_targets(reports: list[dict], target: Path) -> list[tuple[dict, Path]]:
@@ -342,6 +570,39 @@ def _gradescope_pick(reports: list[dict], lesson: str | None) -> dict:
     return best
 
 
+def limit_own_memory(megabytes: float) -> None:
+    """Cap this process's address space (``RLIMIT_AS``) at ``megabytes`` MiB (0: leave it).
+
+    Examples
+    --------
+    >>> limit_own_memory(0)
+    """
+    if megabytes and megabytes > 0:
+        limit = int(megabytes * 2**20)
+        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+        if hard != resource.RLIM_INFINITY:
+            limit = min(limit, hard)
+        resource.setrlimit(resource.RLIMIT_AS, (limit, hard if hard != resource.RLIM_INFINITY else limit))
+
+
+def _atomic_write(target: Path, write) -> None:
+    """``write(tmp)`` then ``os.replace(tmp, target)``: a reader sees the old file or the whole new one."""
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, target)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
 def run(args) -> int:
     """Run ``impedlib grade`` (exit 0: all graded; 1: some could not be graded; 2: bad usage)."""
     import importlib.util
@@ -359,26 +620,47 @@ def run(args) -> int:
     if not paths and not args.gradescope:
         print("impedlib grade: no notebooks to grade", file=sys.stderr)
         return 2
+    mode = "none" if args.no_sandbox else args.sandbox
+    targets = [t for t in (args.json, args.csv, args.gradescope) if t]
+    limit_own_memory(args.grader_memory_limit)
     try:
         t0 = time.monotonic()
-        reports = grade(paths, lesson=args.lesson, lectures=lectures, jobs=args.jobs, timeout=args.timeout,
-                        cell_timeout=args.cell_timeout, notebook_timeout=args.notebook_timeout,
-                        memory_limit_mb=args.memory_limit, progress=not args.quiet)
+        reports = grade(args.submissions, lesson=args.lesson, lectures=lectures, jobs=args.jobs,
+                        timeout=args.timeout, cell_timeout=args.cell_timeout,
+                        notebook_timeout=args.notebook_timeout, memory_limit_mb=args.memory_limit,
+                        progress=not args.quiet, sandbox_mode=mode, seed=args.seed, hide=targets,
+                        max_processes=args.max_processes, max_bytes=int(args.max_size * 2**20))
         wall = time.monotonic() - t0
+    except sandbox.SandboxError as exc:
+        print(f"impedlib grade: {exc}", file=sys.stderr)
+        return 2
     except ValueError as exc:
         print(f"impedlib grade: {exc}", file=sys.stderr)
         return 2
+    # every kernel and every process it started is gone (grade() destroyed their cgroups): only now
+    # are the reports written, each atomically
+    if sandbox.live_cgroups():
+        print("impedlib grade: kernels are still alive; no report written", file=sys.stderr)
+        return 1
     if args.json:
         for rep, target in _json_targets(reports, Path(args.json)):
-            write_json(rep, target)
+            _atomic_write(target, lambda tmp, rep=rep: write_json(rep, tmp))
     if args.csv:
-        Path(args.csv).parent.mkdir(parents=True, exist_ok=True)
-        write_csv(reports, args.csv)
+        _atomic_write(Path(args.csv), lambda tmp: write_csv(reports, tmp))
     if args.gradescope:
-        write_json(gradescope_results(_gradescope_pick(reports, args.lesson)), Path(args.gradescope))
+        picked = _gradescope_pick(reports, args.lesson)
+        results = gradescope_results(picked)
+        used = picked.get("sandbox", mode)
+        protection = {"bwrap": "bubblewrap sandbox (namespaces, uid nobody, cgroup)",
+                      "user": "unprivileged user (no namespaces here; read-only package, cgroup if any)",
+                      "none": "NONE (--no-sandbox)"}.get(used, used)
+        results.setdefault("extra_data", {})["protection"] = used
+        results["output"] = (results.get("output", "") + f"\n\nGrading protection: {protection}").lstrip()
+        _atomic_write(Path(args.gradescope), lambda tmp: write_json(results, tmp))
     if not args.quiet:
         print(summary_table(reports))
-        print(f"graded in {wall:.1f} s with {args.jobs} job{'s' if args.jobs != 1 else ''}")
+        print(f"graded in {wall:.1f} s with {args.jobs} job{'s' if args.jobs != 1 else ''} (sandbox: "
+              f"{reports[0].get('sandbox', mode) if reports else mode})")
     if not reports:
         return 1
     ok = all(r.get("status") == "graded" and not r.get("integrity") for r in reports)

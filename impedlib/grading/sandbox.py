@@ -1,0 +1,658 @@
+"""How a grading kernel is confined, and how the grading process keeps out of its reach (private).
+
+A student's kernel runs code we do not trust. :mod:`._kernel` starts every kernel through
+:func:`kernel_argv`, which wraps the kernel's command in one of three protections (:data:`MODES`):
+
+``"bwrap"`` (the default)
+    Bubblewrap (Debian package ``bubblewrap``) with every namespace unshared (``--unshare-all``: no
+    network, its own pid namespace, so no other process is visible), ``--die-with-parent``,
+    ``--new-session`` and ``--disable-userns``. A tiny launcher drops to uid/gid 65534 (nobody, no
+    supplementary groups, no capabilities) BEFORE bwrap runs, so the kernel's real uid is unprivileged
+    even for files the user namespace would map to root. The file system is ``/`` bound read-only; the
+    kernel's own folder (working directory, connection file, ipc sockets, profile) is the only
+    writable place; ``/tmp`` and ``/dev/shm`` are private; the submissions, the course's
+    ``solutions/``, the lesson specs, the reports and any other path the grader names are masked by
+    an empty tmpfs (a file by ``/dev/null``). Folders the interpreter needs but nobody may not enter
+    (a Python under ``/root``) are bound from a file descriptor opened by the launcher.
+``"user"``
+    The fallback where namespaces are forbidden: the launcher drops to a fresh unprivileged uid per
+    kernel and runs the kernel directly. It relies on file permissions: the package and the grading
+    files must be owned by root and not writable by others (:func:`harden`).
+``"none"``
+    No confinement (``impedlib grade --no-sandbox``); every report carries a warning.
+
+In every mode the kernel and all its children share one cgroup (v1: ``memory``, ``pids`` and
+``freezer``) when the grading process may create cgroups (root): memory (and memory+swap) and the
+number of tasks are limited for the whole tree, and :meth:`Cgroup.destroy` freezes the group, kills
+every task in it, waits and removes it, so nothing a kernel started survives it.
+
+The grading process itself imports everything it uses before the first kernel starts
+(:func:`warm_up`) and then refuses any new import (:class:`ImportGuard`): it never runs code from a
+place a kernel could have written to.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import itertools
+import json
+import os
+import shutil
+import signal
+import site
+import stat
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import ImpedlibError
+
+__all__ = [
+    "MODES",
+    "NOBODY",
+    "Policy",
+    "SandboxError",
+    "ImportRefusedError",
+    "ImportGuard",
+    "Cgroup",
+    "LAUNCHER",
+    "bwrap_path",
+    "namespaces_work",
+    "user_mode_works",
+    "cgroups_available",
+    "choose_mode",
+    "kernel_argv",
+    "warm_up",
+    "harden",
+    "active_policy",
+    "set_active_policy",
+    "live_cgroups",
+    "destroy_all",
+]
+
+#: the protections a kernel can run under, strongest first
+MODES = ("bwrap", "user", "none")
+
+#: uid and gid of ``nobody``: the kernel's identity in the bwrap sandbox
+NOBODY = 65534
+
+#: first uid handed out in the ``user`` fallback (one fresh uid per kernel, so kernels cannot signal,
+#: trace or read each other)
+USER_UID_BASE = 3_100_000
+
+#: set to ``1`` to behave as if namespaces were forbidden (tests of the ``user`` fallback)
+NO_NAMESPACES_ENV = "IMPEDLIB_SANDBOX_NO_NAMESPACES"
+
+INSTALL_HINT = ("install bubblewrap (Debian/Ubuntu: `apt-get install bubblewrap`), "
+                "or grade without a sandbox with --no-sandbox (not for untrusted submissions)")
+
+
+class SandboxError(ImpedlibError, RuntimeError):
+    """The requested protection is not available here, or a kernel could not be confined."""
+
+
+class ImportRefusedError(ImpedlibError, ImportError):
+    """The grading process refused to import a module after the first kernel started."""
+
+
+# ------------------------------------------------------------------------------------------------------
+# the launcher: run with ``python -I -S`` (no site, no .pth, no PYTHONPATH), it puts itself in the
+# kernel's cgroups, sets resource limits, drops to the unprivileged uid (``user`` mode; in bwrap mode
+# the DROPPER does it inside the sandbox) and execs the rest of the command. argv[1] is a JSON spec.
+# ------------------------------------------------------------------------------------------------------
+LAUNCHER = r"""
+import ctypes, json, os, resource, sys
+s = json.loads(sys.argv[1])
+for f in s["cgroups"]:
+    with open(f, "w") as fh:
+        fh.write(str(os.getpid()))
+for name, value in s["rlimits"]:
+    resource.setrlimit(getattr(resource, name), (value, value))
+argv = s["argv"]
+if s["uid"] is not None:
+    os.setgroups([])
+    os.setgid(s["gid"])
+    os.setuid(s["uid"])
+    if os.getuid() != s["uid"] or os.geteuid() != s["uid"]:
+        sys.exit("impedlib sandbox: could not drop privileges")
+    ctypes.CDLL(None).prctl(38, 1, 0, 0, 0)   # PR_SET_NO_NEW_PRIVS
+if s["cwd"]:
+    os.chdir(s["cwd"])
+os.execv(argv[0], argv)
+"""
+
+
+@dataclass(frozen=True)
+class Policy:
+    """How the kernels of a batch are confined.
+
+    Parameters
+    ----------
+    mode : {"bwrap", "user", "none"}
+        The protection (see the module docstring).
+    hidden : tuple of str
+        Paths masked in the sandbox (folders by an empty tmpfs, files by ``/dev/null``).
+    max_processes : int
+        Tasks (processes and threads) the kernel and its children may hold at once (cgroup ``pids``).
+    use_cgroups : bool
+        Put each kernel in cgroups of its own when the grading process may create them.
+
+    Examples
+    --------
+    >>> Policy("bwrap", hidden=("/srv/submissions",)).mode
+    'bwrap'
+    """
+
+    mode: str = "none"
+    hidden: tuple[str, ...] = field(default_factory=tuple)
+    max_processes: int = 256
+    use_cgroups: bool = True
+
+    def __post_init__(self):
+        if self.mode not in MODES:
+            raise SandboxError(f"mode must be one of {MODES}, got {self.mode!r}")
+        if int(self.max_processes) < 16:
+            raise SandboxError(f"max_processes must be >= 16 (a kernel has threads), got {self.max_processes!r}")
+
+
+_ACTIVE = Policy("none")
+_ACTIVE_LOCK = threading.Lock()
+
+
+def active_policy() -> Policy:
+    """The policy kernels use when none is given (set by :func:`impedlib.grading.runner.grade`)."""
+    return _ACTIVE
+
+
+def set_active_policy(policy: Policy) -> Policy:
+    """Make ``policy`` the default of new kernels; return the previous one."""
+    global _ACTIVE
+    if not isinstance(policy, Policy):
+        raise SandboxError(f"policy must be a Policy, got {type(policy).__name__}")
+    with _ACTIVE_LOCK:
+        old, _ACTIVE = _ACTIVE, policy
+    return old
+
+
+# ------------------------------------------------------------------------------------------------------
+# probes
+# ------------------------------------------------------------------------------------------------------
+def bwrap_path() -> str | None:
+    """Path of the ``bwrap`` executable (None when bubblewrap is not installed)."""
+    return shutil.which("bwrap")
+
+
+def _launch(spec: dict, timeout: float = 20.0) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-I", "-S", "-c", LAUNCHER, json.dumps(spec)],
+                          capture_output=True, text=True, timeout=timeout, close_fds=False)
+
+
+@functools.cache
+def namespaces_work() -> bool:
+    """True when bwrap can build the kernel's sandbox here (run once, as nobody; cached).
+
+    Setting ``IMPEDLIB_SANDBOX_NO_NAMESPACES=1`` makes it False (to test the fallback).
+    """
+    if os.environ.get(NO_NAMESPACES_ENV) == "1" or bwrap_path() is None or os.name != "posix":
+        return False
+    with tempfile.TemporaryDirectory(prefix="impedlib-probe-") as d:
+        argv = kernel_argv([sys.executable, "-c", "import os; assert os.getuid() != 0"],
+                           policy=Policy("bwrap", use_cgroups=False), workdir=d, rundir=d, uid=None,
+                           cgroup=None, rlimits=[])
+        try:
+            return subprocess.run(argv, capture_output=True, timeout=30).returncode == 0
+        except (OSError, subprocess.SubprocessError):
+            return False
+
+
+@functools.cache
+def user_mode_works() -> bool:
+    """True when the ``user`` fallback can run this interpreter as an unprivileged uid (root only)."""
+    if os.name != "posix" or os.geteuid() != 0:
+        return False
+    spec = {"cgroups": [], "rlimits": [], "argv": [sys.executable, "-c", "import numpy"],
+            "uid": USER_UID_BASE, "gid": USER_UID_BASE, "cwd": "/"}
+    try:
+        return _launch(spec).returncode == 0
+    except (OSError, subprocess.SubprocessError):
+        return False
+
+
+def choose_mode(requested: str = "bwrap") -> str:
+    """Resolve a requested protection into one that works here, or raise :class:`SandboxError`.
+
+    ``"auto"`` takes bwrap when namespaces work, else the ``user`` fallback (as root).
+
+    Examples
+    --------
+    >>> choose_mode("none")
+    'none'
+    """
+    if requested not in MODES + ("auto",):
+        raise SandboxError(f"sandbox must be one of {MODES + ('auto',)}, got {requested!r}")
+    if requested == "none":
+        return "none"
+    if requested in ("bwrap", "auto"):
+        if bwrap_path() is None:
+            if requested == "bwrap":
+                raise SandboxError(f"impedlib grade runs every kernel in a bubblewrap sandbox, and bwrap is not "
+                                   f"installed: {INSTALL_HINT}")
+        elif namespaces_work():
+            return "bwrap"
+        elif requested == "bwrap":
+            raise SandboxError("bubblewrap cannot create namespaces here (a container that forbids them?); "
+                               "use --sandbox user (as root: each kernel runs as an unprivileged user) or "
+                               "--no-sandbox")
+    if user_mode_works():
+        return "user"
+    raise SandboxError("no sandbox is available: namespaces are forbidden and the unprivileged-user fallback "
+                       "needs root and an interpreter other users may run; " + INSTALL_HINT)
+
+
+# ------------------------------------------------------------------------------------------------------
+# cgroups (v1)
+# ------------------------------------------------------------------------------------------------------
+_CG_ROOT = Path("/sys/fs/cgroup")
+_CONTROLLERS = ("memory", "pids", "freezer")
+_counter = itertools.count(1)
+_LIVE: dict[str, Cgroup] = {}
+_LIVE_LOCK = threading.Lock()
+
+
+def _own_cgroup(controller: str) -> Path | None:
+    try:
+        lines = Path("/proc/self/cgroup").read_text().splitlines()
+    except OSError:
+        return None
+    for line in lines:
+        parts = line.split(":", 2)
+        if len(parts) == 3 and controller in parts[1].split(","):
+            base = _CG_ROOT / controller
+            return base / parts[2].lstrip("/") if (base / "cgroup.procs").exists() else None
+    return None
+
+
+@functools.cache
+def cgroups_available() -> bool:
+    """True when this process may create v1 memory, pids and freezer cgroups (root on a v1 host)."""
+    if os.name != "posix" or os.geteuid() != 0:
+        return False
+    for ctrl in _CONTROLLERS:
+        base = _own_cgroup(ctrl)
+        if base is None or not os.access(base, os.W_OK):
+            return False
+    return True
+
+
+class Cgroup:
+    """The cgroups (memory, pids, freezer) of one kernel and everything it starts.
+
+    Parameters
+    ----------
+    memory_limit : int
+        Bytes of memory (and memory + swap) for the whole group (0: none).
+    max_processes : int
+        Tasks the group may hold.
+
+    Examples
+    --------
+    >>> cg = Cgroup(2**30, 64)          # doctest: +SKIP
+    >>> cg.procs_files()[0].endswith("cgroup.procs"), cg.destroy()   # doctest: +SKIP
+    (True, None)
+    """
+
+    def __init__(self, memory_limit: int, max_processes: int):
+        self.name = f"impedlib-grade-{os.getpid()}-{next(_counter)}"
+        self.dirs: dict[str, Path] = {}
+        try:
+            for ctrl in _CONTROLLERS:
+                d = _own_cgroup(ctrl) / self.name
+                d.mkdir()
+                self.dirs[ctrl] = d
+            if memory_limit > 0:
+                (self.dirs["memory"] / "memory.limit_in_bytes").write_text(str(int(memory_limit)))
+                memsw = self.dirs["memory"] / "memory.memsw.limit_in_bytes"
+                if memsw.exists():
+                    memsw.write_text(str(int(memory_limit)))
+            (self.dirs["pids"] / "pids.max").write_text(str(int(max_processes)))
+        except OSError as exc:
+            self.destroy()
+            raise SandboxError(f"could not create the kernel's cgroup: {exc}") from exc
+        with _LIVE_LOCK:
+            _LIVE[self.name] = self
+
+    def procs_files(self) -> list[str]:
+        """The ``cgroup.procs`` files the launcher writes its pid to."""
+        return [str(d / "cgroup.procs") for d in self.dirs.values()]
+
+    def pids(self) -> set[int]:
+        """Every task in the group (all controllers)."""
+        out: set[int] = set()
+        for d in self.dirs.values():
+            try:
+                out.update(int(x) for x in (d / "tasks").read_text().split())
+            except (OSError, ValueError):
+                pass
+        return out
+
+    def destroy(self, timeout: float = 10.0) -> None:
+        """Freeze the group, kill every task in it, wait until it is empty and remove it.
+
+        Raises :class:`SandboxError` if tasks are still alive after ``timeout`` seconds.
+        """
+        freezer = self.dirs.get("freezer")
+        deadline = time.monotonic() + timeout
+        while True:
+            pids = self.pids()
+            if not pids:
+                break
+            if freezer is not None:
+                _write(freezer / "freezer.state", "FROZEN")
+            for pid in pids:
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except OSError:
+                    pass
+            if freezer is not None:
+                _write(freezer / "freezer.state", "THAWED")   # a frozen task cannot die
+            if time.monotonic() > deadline:
+                raise SandboxError(f"tasks {sorted(pids)[:10]} of cgroup {self.name} would not die")
+            time.sleep(0.01)
+        for ctrl, d in list(self.dirs.items()):
+            for _ in range(200):
+                try:
+                    d.rmdir()
+                    break
+                except FileNotFoundError:
+                    break
+                except OSError:
+                    time.sleep(0.01)   # the last task is being reaped
+            self.dirs.pop(ctrl, None)
+        with _LIVE_LOCK:
+            _LIVE.pop(self.name, None)
+
+
+def _write(path: Path, text: str) -> None:
+    try:
+        path.write_text(text)
+    except OSError:
+        pass
+
+
+def live_cgroups() -> list[Cgroup]:
+    """The kernel cgroups of this process that still exist."""
+    with _LIVE_LOCK:
+        return list(_LIVE.values())
+
+
+def destroy_all() -> int:
+    """Destroy every kernel cgroup this process created; return how many tasks were still alive."""
+    left = 0
+    for cg in live_cgroups():
+        left += len(cg.pids())
+        cg.destroy()
+    return left
+
+
+# ------------------------------------------------------------------------------------------------------
+# the command of a confined kernel
+# ------------------------------------------------------------------------------------------------------
+def _others_can_enter(path: Path) -> Path | None:
+    """The first folder on ``path`` that other users cannot enter (None when every one is open)."""
+    p = Path("/")
+    for part in Path(path).parts[1:]:
+        p = p / part
+        try:
+            st = os.stat(p)
+        except OSError:
+            return None
+        if stat.S_ISDIR(st.st_mode) and not st.st_mode & stat.S_IXOTH:
+            return p
+    return None
+
+
+def _python_roots(extra_roots: list[str]) -> list[str]:
+    roots = {sys.prefix, sys.base_prefix, sys.exec_prefix, os.path.dirname(os.path.realpath(sys.executable))}
+    roots.update(p for p in sys.path if p and os.path.isdir(p))
+    roots.update(p for p in extra_roots if p and os.path.isdir(p))
+    return sorted(os.path.realpath(r) for r in roots)
+
+
+def _bwrap_prefix(policy: Policy, rw: list[str], extra_roots: list[str]) -> list[str]:
+    """bwrap's arguments up to the command.
+
+    As root, bwrap runs privileged (it can bind folders only root may enter, such as a Python under
+    ``/root``) with every namespace but the user one unshared, and the command is :data:`DROPPER`,
+    which becomes uid/gid :data:`NOBODY` for real (no user namespace maps it back to root) before it
+    starts the kernel. As another user, bwrap runs unprivileged (``--unshare-all`` with a user
+    namespace) and the kernel keeps that user's real uid.
+    """
+    privileged = os.name == "posix" and os.geteuid() == 0
+    argv = [bwrap_path() or "bwrap", "--die-with-parent", "--new-session"]
+    if privileged:
+        argv += ["--unshare-ipc", "--unshare-pid", "--unshare-net", "--unshare-uts", "--unshare-cgroup-try",
+                 "--cap-drop", "ALL", "--cap-add", "CAP_SETUID", "--cap-add", "CAP_SETGID",
+                 "--cap-add", "CAP_SETPCAP"]
+    else:
+        argv += ["--unshare-all", "--unshare-user", "--disable-userns", "--uid", str(NOBODY),
+                 "--gid", str(NOBODY)]
+    argv += ["--ro-bind", "/", "/", "--dev", "/dev", "--proc", "/proc", "--perms", "1777", "--tmpfs", "/tmp",
+             "--perms", "1777", "--tmpfs", "/dev/shm"]
+    # folders the interpreter needs below a folder nobody may not enter (a Python under /root): an
+    # empty tmpfs over the closed folder (hiding the rest of it), then the needed folders bound back
+    needed = _python_roots(extra_roots)
+    closed: dict[Path, list[str]] = {}
+    for root in needed:
+        block = _others_can_enter(Path(root))
+        if block is not None and not root.startswith("/tmp"):
+            closed.setdefault(block, []).append(root)
+    for block, roots in sorted(closed.items()):
+        argv += ["--tmpfs", str(block)]
+        for r in sorted(roots):
+            if not any(r != o and r.startswith(o + "/") for o in roots):
+                argv += ["--ro-bind", r, r]
+                parent = Path(r).parent
+                while parent != block and block in parent.parents:
+                    argv += ["--chmod", "0755", str(parent)]     # bwrap made the mount points 0700
+                    parent = parent.parent
+    for h in policy.hidden:
+        h = os.path.realpath(h)
+        if not os.path.lexists(h) or h in ("/", "/tmp") or h.startswith("/tmp/"):
+            continue                       # /tmp is private anyway
+        if os.path.isdir(h):
+            if any(n == h or n.startswith(h + "/") for n in needed):
+                continue                   # would hide the interpreter: the caller hides files instead
+            argv += ["--tmpfs", h]
+        else:
+            argv += ["--ro-bind", "/dev/null", h]
+    for d in rw:
+        argv += ["--bind", d, d]
+    if privileged:
+        argv += ["--remount-ro", "/"]
+    return argv
+
+
+#: run first inside a privileged bwrap (``python -I -S -c DROPPER UID GID CWD PROGRAM ARGS...``): become
+#: the unprivileged uid for real, forbid any gain of privileges, exec the kernel
+DROPPER = r"""
+import ctypes, os, sys
+uid, gid, cwd = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
+libc = ctypes.CDLL(None)
+for cap in range(64):
+    libc.prctl(24, cap, 0, 0, 0)          # PR_CAPBSET_DROP: an empty bounding set
+os.setgroups([])
+os.setgid(gid)
+os.setuid(uid)
+if os.getuid() != uid or os.geteuid() != uid or os.getgid() != gid:
+    sys.exit("impedlib sandbox: could not drop privileges")
+libc.prctl(38, 1, 0, 0, 0)                # PR_SET_NO_NEW_PRIVS
+os.chdir(cwd)
+os.execv(sys.argv[4], sys.argv[4:])
+"""
+
+
+def kernel_argv(command: list[str], *, policy: Policy, workdir: str, rundir: str, uid: int | None,
+                cgroup: Cgroup | None, rlimits: list[tuple[str, int]], extra_roots: list[str] = ()) -> list[str]:
+    """The full command that starts ``command`` (the kernel) under ``policy``.
+
+    Parameters
+    ----------
+    command : list of str
+        The kernel's own command line.
+    policy : Policy
+        The protection.
+    workdir, rundir : str
+        The kernel's working directory and its private folder (connection file, sockets); the only
+        writable places in the bwrap sandbox.
+    uid : int or None
+        Unprivileged uid for the ``user`` mode (bwrap mode always runs as :data:`NOBODY`).
+    cgroup : Cgroup or None
+        The cgroup the kernel joins before it drops its privileges.
+    rlimits : list of (str, int)
+        ``("RLIMIT_AS", bytes)`` ...: per-process limits set by the launcher.
+    extra_roots : list of str
+        More folders the kernel imports from (``PYTHONPATH`` entries).
+
+    Examples
+    --------
+    >>> argv = kernel_argv(["/bin/true"], policy=Policy("none", use_cgroups=False), workdir="/tmp",
+    ...                    rundir="/tmp", uid=None, cgroup=None, rlimits=[])
+    >>> argv[1:3]
+    ['-I', '-S']
+    """
+    argv: list[str]
+    run_as = None
+    if policy.mode == "bwrap":
+        rw = sorted({os.path.realpath(workdir), os.path.realpath(rundir)})
+        argv = _bwrap_prefix(policy, rw, list(extra_roots))
+        if os.geteuid() == 0:
+            argv += ["--", sys.executable, "-I", "-S", "-c", DROPPER, str(NOBODY), str(NOBODY),
+                     os.path.realpath(workdir)]
+        else:
+            argv += ["--chdir", os.path.realpath(workdir), "--"]
+        argv += command
+    else:
+        argv = list(command)
+        if policy.mode == "user":
+            run_as = uid
+    spec = {"cgroups": cgroup.procs_files() if cgroup is not None else [], "rlimits": list(rlimits),
+            "argv": argv, "uid": run_as, "gid": run_as,
+            "cwd": workdir if policy.mode != "bwrap" else "/"}
+    return [sys.executable, "-I", "-S", "-c", LAUNCHER, json.dumps(spec)]
+
+
+_uids = itertools.count(USER_UID_BASE + 1)
+
+
+def next_user_uid() -> int:
+    """A fresh unprivileged uid for one kernel of the ``user`` fallback."""
+    return next(_uids)
+
+
+# ------------------------------------------------------------------------------------------------------
+# the grading process: warm up, then refuse imports
+# ------------------------------------------------------------------------------------------------------
+def warm_up(modules) -> list[str]:
+    """Import ``modules`` (names) now; return those that are not installed.
+
+    Examples
+    --------
+    >>> warm_up(["json", "no_such_module_xyz"])
+    ['no_such_module_xyz']
+    """
+    missing = []
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            missing.append(name)
+    return missing
+
+
+class ImportGuard:
+    """A ``sys.meta_path`` finder that refuses every import not done yet (use as a context manager).
+
+    While it is installed, ``import x`` of a module that is not in ``sys.modules`` raises
+    :class:`ImportRefusedError` (an ``ImportError``), so the grading process never loads code from a
+    file a kernel may have written. ``refused`` lists what was asked for.
+
+    Examples
+    --------
+    >>> with ImportGuard() as guard:
+    ...     try:
+    ...         import impedlib_no_such_module
+    ...     except ImportError as exc:
+    ...         print(type(exc).__name__)
+    ImportRefusedError
+    >>> guard.refused
+    ['impedlib_no_such_module']
+    """
+
+    def __init__(self):
+        self.refused: list[str] = []
+
+    def find_spec(self, fullname, path=None, target=None):  # noqa: D102 - importlib protocol
+        self.refused.append(fullname)
+        raise ImportRefusedError(f"impedlib grade: refusing to import {fullname!r} while kernels run (the "
+                                 "grading process imports everything it uses before the first kernel starts)")
+
+    def find_module(self, fullname, path=None):  # pragma: no cover - legacy protocol
+        return self.find_spec(fullname, path)
+
+    def __enter__(self) -> ImportGuard:
+        sys.meta_path.insert(0, self)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        try:
+            sys.meta_path.remove(self)
+        except ValueError:
+            pass
+
+
+# ------------------------------------------------------------------------------------------------------
+# the ``user`` fallback's file permissions
+# ------------------------------------------------------------------------------------------------------
+def harden(paths=None) -> list[str]:
+    """Make the installed package and site-packages owned by root and not writable by others.
+
+    For the ``user`` fallback (no namespaces): the kernel then runs as a uid that can read, but not
+    change, the code the grading process imports. Needs root; returns the folders changed.
+
+    Examples
+    --------
+    >>> harden(["/nonexistent"])          # doctest: +SKIP
+    []
+    """
+    if paths is None:
+        pkg = Path(__file__).resolve().parent.parent
+        paths = [str(pkg), *site.getsitepackages()]
+    done = []
+    for top in paths:
+        if not os.path.isdir(top):
+            continue
+        for dirpath, dirnames, filenames in os.walk(top):
+            for name in [dirpath, *(os.path.join(dirpath, f) for f in filenames + dirnames)]:
+                try:
+                    st = os.lstat(name)
+                    if stat.S_ISLNK(st.st_mode):
+                        continue
+                    os.chown(name, 0, 0)
+                    os.chmod(name, stat.S_IMODE(st.st_mode) & ~0o022)
+                except OSError:
+                    pass
+        done.append(top)
+    return done
+
+
+if __name__ == "__main__":  # pragma: no cover - ``python -m impedlib.grading.sandbox harden`` (setup.sh)
+    if sys.argv[1:] == ["harden"]:
+        print("\n".join(harden()))
+    else:
+        print(json.dumps({"bwrap": bwrap_path(), "namespaces": namespaces_work(), "user": user_mode_works(),
+                          "cgroups": cgroups_available()}))
