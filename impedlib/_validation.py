@@ -74,20 +74,32 @@ def as_state(value, name: str, n: int) -> np.ndarray:
     return arr
 
 
-def as_gain(value, name: str, n: int, *, definite: str = "positive semidefinite",
+def as_gain(value, name: str, n: int, *, definite: str | None = "positive semidefinite",
             rtol: float = 1e-9) -> np.ndarray:
-    """Return a symmetric (n, n) gain matrix from a scalar, a length-n vector (diagonal) or a matrix.
+    """Return an (n, n) gain matrix from a scalar, a length-n vector (diagonal) or a matrix.
+
+    The one place where gains are normalised: the controllers, the frequency-domain port models and the
+    lesson specs all call it, so a scalar ``K``, a vector ``[K1, K2]`` and a matrix mean the same
+    everywhere.
 
     Parameters
     ----------
     value : float, array_like of shape (n,) or (n, n)
-        The gain.
+        The gain (its units are those of the quantity: N/m, N s/m, N m/rad, ...).
     name : str
         Argument name used in error messages (for example ``"Kp"``).
     n : int
         Size of the space the gain acts on.
-    definite : {"positive semidefinite", "positive definite"}
-        The property required.
+    definite : {"positive semidefinite", "positive definite", None}
+        The property required of the (symmetric) matrix; None only normalises the shape (no symmetry or
+        sign check), for callers that test such properties themselves.
+    rtol : float
+        Relative tolerance of the symmetry and eigenvalue tests (relative to the largest entry, at least 1).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, n)
+        A new array (symmetrised when ``definite`` is not None).
 
     Raises
     ------
@@ -99,7 +111,16 @@ def as_gain(value, name: str, n: int, *, definite: str = "positive semidefinite"
     >>> as_gain(2.0, "Kp", 2)
     array([[2., 0.],
            [0., 2.]])
+    >>> as_gain([2.0, 3.0], "Kp", 2)
+    array([[2., 0.],
+           [0., 3.]])
+    >>> as_gain([[1.0, 2.0], [0.0, 1.0]], "K", 2, definite=None)     # shape only
+    array([[1., 2.],
+           [0., 1.]])
     """
+    if definite not in ("positive semidefinite", "positive definite", None):
+        raise ParameterError(f"definite must be 'positive semidefinite', 'positive definite' or None, "
+                             f"got {definite!r}")
     arr = as_finite_array(value, name)
     if arr.ndim == 0:
         mat = float(arr) * np.eye(n)
@@ -115,17 +136,14 @@ def as_gain(value, name: str, n: int, *, definite: str = "positive semidefinite"
         mat = arr.copy()
     else:
         raise GainError(f"{name} must be a scalar, vector or matrix, got shape {arr.shape}")
+    if definite is None:
+        return mat
     scale = max(1.0, float(np.max(np.abs(mat))))
     if not np.allclose(mat, mat.T, rtol=0.0, atol=rtol * scale):
         raise GainError(f"{name} must be symmetric, got {np.array2string(mat, precision=4)}")
     mat = 0.5 * (mat + mat.T)
     eig_min = float(np.linalg.eigvalsh(mat).min())
-    if definite == "positive definite":
-        ok = eig_min > rtol * scale
-    elif definite == "positive semidefinite":
-        ok = eig_min >= -rtol * scale
-    else:  # pragma: no cover - programming error
-        raise ValueError(f"unknown definiteness {definite!r}")
+    ok = eig_min > rtol * scale if definite == "positive definite" else eig_min >= -rtol * scale
     if not ok:
         raise GainError(f"{name} must be symmetric {definite}; its smallest eigenvalue is {eig_min:.4g}")
     return mat

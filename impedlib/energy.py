@@ -41,9 +41,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._validation import as_finite_array, as_gain, as_positive
+from .controllers import CartesianImpedance, JointImpedance, PDGravity, PointMassImpedance
 from .dynamics import _wrap_unchecked
 from .errors import ParameterError, ShapeError
-from .references import as_reference
+from .references import Setpoint, as_reference
 
 __all__ = [
     "mechanical_energy",
@@ -112,7 +113,6 @@ def _target_arrays(target, t, q, dim, name="target"):
 
 
 def _is_constant(ref) -> bool:
-    from .references import Setpoint
     return isinstance(ref, Setpoint)
 
 
@@ -348,8 +348,6 @@ def lyapunov_function(controller, plant=None) -> Callable:
     >>> callable(V)
     True
     """
-    from .controllers import CartesianImpedance, JointImpedance, PDGravity, PointMassImpedance
-
     if isinstance(controller, PDGravity):
         def V(traj):
             return pd_gravity_lyapunov(plant or traj.plant, traj.q, traj.qd, controller.Kp, controller.target,

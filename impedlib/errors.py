@@ -1,8 +1,22 @@
 """Exceptions raised by impedlib.
 
-Every error the library raises on bad input derives from :class:`ImpedlibError`, and also from the
-built-in exception a Python user would expect (``ValueError`` for a bad value, ``TypeError`` for a bad
-type), so ``except ValueError`` keeps working.
+Every exception the package defines, here or in its subpackages (grading, course tooling), derives from
+:class:`ImpedlibError` (``tests/test_errors.py`` checks it), and also from the built-in exception a Python
+user would expect (``ValueError`` for a bad value, ``ArithmeticError`` at a singularity, ``RuntimeError``
+for a diverged run), so ``except ValueError`` keeps working::
+
+    ImpedlibError
+    +-- ParameterError (ValueError)
+    |   +-- ShapeError
+    |   +-- GainError
+    +-- SingularConfigurationError (ArithmeticError)        .q, .sigma_min
+    +-- SimulationDivergedError (RuntimeError)              .time, .trajectory
+
+Examples
+--------
+>>> from impedlib.errors import GainError, ImpedlibError
+>>> issubclass(GainError, ValueError) and issubclass(GainError, ImpedlibError)
+True
 """
 
 from __future__ import annotations

@@ -586,3 +586,27 @@ def test_batch_protocol_flags_and_shape_errors():
     with pytest.raises(ShapeError, match="f_int must have shape"):
         JointImpedance(arm, 1.0, 1.0, [0.0, 0.0], inertia=1.0)(0.0, np.zeros((3, 2)), np.zeros((3, 2)),
                                                                np.zeros((2, 2)))
+
+
+def test_gain_normalisation_has_one_owner_and_means_the_same_for_every_form():
+    from impedlib._validation import as_gain
+
+    np.testing.assert_array_equal(as_gain(3.0, "K", 2), 3.0 * np.eye(2))
+    np.testing.assert_array_equal(as_gain([3.0, 4.0], "K", 2), np.diag([3.0, 4.0]))
+    M = np.array([[3.0, 1.0], [1.0, 4.0]])
+    np.testing.assert_array_equal(as_gain(M, "K", 2), M)
+    # the controllers use it: the three forms give the same law
+    q, qd = np.array([0.2, -0.1]), np.array([0.3, 0.4])
+    taus = [PD(K, K, [0.0, 0.0])(0.0, q, qd) for K in (M, M.tolist())]
+    np.testing.assert_array_equal(taus[0], taus[1])
+    np.testing.assert_array_equal(PD([2.0, 2.0], 1.0, [0.0, 0.0])(0.0, q, qd), PD(2.0, 1.0, [0.0, 0.0])(0.0, q, qd))
+    # definite=None only normalises the shape; the checks name the argument
+    np.testing.assert_array_equal(as_gain([[1.0, 2.0], [0.0, 1.0]], "K", 2, definite=None), [[1.0, 2.0], [0.0, 1.0]])
+    with pytest.raises(GainError, match="Kp must be symmetric"):
+        as_gain([[1.0, 2.0], [0.0, 1.0]], "Kp", 2)
+    with pytest.raises(GainError, match="inertia must be symmetric positive definite"):
+        as_gain(0.0, "inertia", 2, definite="positive definite")
+    with pytest.raises(GainError, match="length-3 vector"):
+        as_gain([1.0, 2.0], "Kd", 3)
+    with pytest.raises(ParameterError, match="definite"):
+        as_gain(1.0, "K", 2, definite="pd")
