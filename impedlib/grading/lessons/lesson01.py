@@ -88,6 +88,26 @@ def _mm_cases(rng):
     return cases
 
 
+def _random_arm(rng, n_cases: int, *, with_g: bool) -> list[Case]:
+    """Fresh 2-link arms (hidden grading cases): joint angles beyond one turn, and q as a tuple, list or array."""
+    cases = []
+    for k in range(n_cases):
+        q = rng.uniform(-2.0 * np.pi, 2.0 * np.pi, size=2)
+        m1, m2 = (float(v) for v in rng.uniform(0.2, 5.0, size=2))
+        L1, L2 = (float(v) for v in rng.uniform(0.2, 1.5, size=2))
+        form = (tuple(float(v) for v in q), [float(v) for v in q], q.copy())[k % 3]
+        kwargs = {"g": float(rng.uniform(1.0, 12.0))} if with_g and k % 2 else {}
+        cases.append(Case(name=f"drawn arm {k + 1}: q = ({q[0]:.3f}, {q[1]:.3f}) rad as a {type(form).__name__}",
+                          args=(form, m1, m2, L1, L2), kwargs=kwargs,
+                          description=f"m = ({m1:.3f}, {m2:.3f}) kg, L = ({L1:.3f}, {L2:.3f}) m"
+                                      + (f", g = {kwargs['g']:.3f} m/s^2" if kwargs else "")))
+    return cases
+
+
+def _mm_random(rng) -> list[Case]:
+    return _random_arm(rng, 4, with_g=False)
+
+
 def _validate_square2(got, case):
     arr = np.asarray(got)
     if arr.shape != (2, 2):
@@ -102,6 +122,7 @@ MASS_MATRIX = Exercise(
     answer_name="mass_matrix_2link",
     kind="function",
     cases=_mm_cases,
+    random_cases=_mm_random,
     reference=mass_matrix_reference,
     compare=Compare(rtol=1e-6, atol=1e-9, units="kg m^2"),
     validate=_validate_square2,
@@ -200,6 +221,10 @@ def _g_cases(rng):
     return cases
 
 
+def _g_random(rng) -> list[Case]:
+    return _random_arm(rng, 4, with_g=True)
+
+
 def _validate_vec2(got, case):
     arr = np.asarray(got)
     if arr.shape != (2,):
@@ -214,6 +239,7 @@ GRAVITY = Exercise(
     answer_name="gravity_2link",
     kind="function",
     cases=_g_cases,
+    random_cases=_g_random,
     reference=gravity_reference,
     compare=Compare(rtol=1e-6, atol=1e-9, units="N m"),
     validate=_validate_vec2,
@@ -301,6 +327,19 @@ def _wrap_cases(rng):
     ]
 
 
+def _wrap_random(rng) -> list[Case]:
+    """Fresh angles (hidden grading cases): a float, a vector, a matrix, and odd multiples of pi."""
+    odd = rng.choice([-7, -5, -3, -1, 1, 3, 5, 7], size=4) * np.pi
+    return [
+        Case(name="a drawn float angle", args=(float(rng.uniform(-40.0, 40.0)),),
+             description="a plain float in, an angle in (-pi, pi] out"),
+        Case(name="drawn angles, shape (5,)", args=(rng.uniform(-60.0, 60.0, size=5),)),
+        Case(name="drawn angles, shape (2, 3)", args=(rng.uniform(-60.0, 60.0, size=(2, 3)),),
+             description="keep the input's shape"),
+        Case(name="odd multiples of pi", args=(odd,), description="every one of them is the angle pi"),
+    ]
+
+
 def _validate_same_shape(got, case):
     arr = np.asarray(got)
     want = np.shape(case.args[0])
@@ -316,6 +355,7 @@ WRAP = Exercise(
     answer_name="wrap_angle",
     kind="function",
     cases=_wrap_cases,
+    random_cases=_wrap_random,
     reference=wrap_reference,
     compare=Compare(rtol=0.0, atol=1e-9, units="rad"),
     validate=_validate_same_shape,

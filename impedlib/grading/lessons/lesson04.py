@@ -77,6 +77,19 @@ def _te_cases(rng):
     ]
 
 
+def _te_random(rng) -> list[Case]:
+    """Fresh trajectories (hidden grading cases): 1 to 4 joints, the seam crossed, errors up to 1 rad."""
+    cases = []
+    for k, n in enumerate((int(rng.integers(1, 5)), 3)):
+        N = int(rng.integers(20, 120))
+        ref = rng.uniform(-np.pi, np.pi, size=(N, n))
+        err = rng.normal(0.0, 0.4, size=(N, n)) + rng.uniform(-0.5, 0.5, size=n)
+        cases.append(Case(name=f"drawn trajectory {k + 1}: {N} samples, {n} joint(s)",
+                          args=(_wrap(ref + err), ref),
+                          description="q and q_ref both wrapped to (-pi, pi], so many pairs straddle the seam"))
+    return cases
+
+
 def _validate_te(got, case):
     n = np.shape(case.args[0])[1]
     if isinstance(got, np.ndarray) and got.ndim == 2 and got.shape[0] == 2:
@@ -97,6 +110,7 @@ TRACKING_ERRORS = Exercise(
     answer_name="tracking_errors",
     kind="function",
     cases=_te_cases,
+    random_cases=_te_random,
     reference=tracking_errors_reference,
     compare=Compare(rtol=1e-6, atol=1e-10, units="rad"),
     validate=_validate_te,
@@ -189,6 +203,24 @@ def _ct_cases(rng):
     return cases
 
 
+def _ct_random(rng) -> list[Case]:
+    """Fresh arms (hidden grading cases): heavy and light models, any target angle, g sometimes given."""
+    cases = []
+    for k in range(4):
+        m = float(rng.uniform(0.3, 4.0))
+        m_hat = float(m * rng.choice([rng.uniform(0.6, 0.95), rng.uniform(1.05, 1.5)]))
+        L = float(rng.uniform(0.2, 1.2))
+        kk = abs(m_hat - m) * 9.81 / (m_hat * L)
+        Kp = float(max(rng.uniform(1.5, 8.0) * kk, 3.0))
+        q_d = float(rng.uniform(-np.pi, np.pi))
+        kwargs = {"g": float(rng.uniform(1.0, 11.0))} if k % 2 else {}
+        cases.append(Case(name=f"drawn arm {k + 1}", args=(m, m_hat, L, Kp, q_d), kwargs=kwargs,
+                          description=f"m = {m:.3f} kg, m_model = {m_hat:.3f} kg, L = {L:.3f} m, "
+                                      f"Kp = {Kp:.3f} 1/s^2, q_d = {q_d:.3f} rad"
+                                      + (f", g = {kwargs['g']:.3f} m/s^2" if kwargs else "")))
+    return cases
+
+
 def _validate_scalar(got, case):
     if np.size(got) != 1:
         return f"expected a single number (rad), got an array of shape {np.shape(got)}"
@@ -206,6 +238,7 @@ CT_STEADY_ERROR = Exercise(
     answer_name="ct_steady_error",
     kind="function",
     cases=_ct_cases,
+    random_cases=_ct_random,
     reference=ct_steady_error_reference,
     compare=Compare(rtol=1e-6, atol=1e-9, units="rad"),
     validate=_validate_scalar,

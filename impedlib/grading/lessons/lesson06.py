@@ -15,12 +15,13 @@ import math
 import numpy as np
 
 from ..compare import Compare
+from ..extractors import TF_OMEGAS
 from ..model import Case, Exercise, Mistake
 
 __all__ = ["EXERCISES"]
 
 #: frequencies (rad/s) at which exercise 06.1 compares the student's transfer function with the reference
-OMEGA_CHECK = np.array([0.3, 1.0, 3.0, 10.0, 30.0, 100.0])
+OMEGA_CHECK = TF_OMEGAS
 
 
 # --------------------------------------------------------------------------------------------- 06.1
@@ -28,19 +29,6 @@ def _velocity_impedance(m, b, k):
     import control as ct
 
     return ct.tf([m, b, k], [1.0, 0.0], name="Z_v")
-
-
-def _tf_response(sys) -> np.ndarray:
-    """Frequency response Z(j omega) of a SISO transfer function at OMEGA_CHECK (complex, shape (6,))."""
-    import control as ct
-
-    if not isinstance(sys, ct.TransferFunction):
-        raise TypeError(f"expected a control.TransferFunction (for example ct.tf(num, den)), "
-                        f"got {type(sys).__name__}")
-    if sys.ninputs != 1 or sys.noutputs != 1:
-        raise TypeError(f"expected a SISO transfer function, got {sys.noutputs} outputs x "
-                        f"{sys.ninputs} inputs")
-    return np.array([complex(np.squeeze(sys(1j * w))) for w in OMEGA_CHECK])
 
 
 def _compare_response(expected, got, case) -> str | None:
@@ -108,7 +96,7 @@ EX1 = Exercise(
     kind="function",
     cases=_ex1_cases,
     reference=_velocity_impedance,
-    extract=_tf_response,
+    extract="tf_response",   # runs in the grading kernel: impedlib.grading.extractors
     compare=_compare_response,
     mistakes=[
         Mistake(name="position form where the velocity form is meant",
