@@ -4,22 +4,30 @@ Exercises
 ---------
 03.1 (3 points) ``computed_torque(arm, q, qd, q_d, qd_d, qdd_d, Kp, Kd)``: the tracking form
      tau = M(q) [qdd_d - Kd e' - Kp e] + C(q, qd) qd + B qd + g(q), e = wrap(q - q_d), e' = qd - qd_d
-     (docs/conventions.md).
-03.2 (1 point)  ``gains_from_specs(omega_n, zeta)``: (Kp, Kd) = (omega_n^2, 2 zeta omega_n) for the error
-     dynamics e'' + Kd e' + Kp e = 0.
+     (docs/conventions.md), for any number of joints and (n, n) gain matrices; the velocity error is not
+     wrapped (the cases have velocity errors above pi).
+03.2 (2 points) ``gains_from_response(overshoot, t_peak)``: (Kp, Kd) such that the free error response from
+     e0 at rest has its first extreme -overshoot e0 at t_peak: zeta from the overshoot, omega_n from the
+     damped half period, then the standard form (the lesson shows the response, not this inversion).
 03.3 (2 points) ``error_eigenvalues(Kp, Kd)``: the 2n eigenvalues of the closed-loop error dynamics
      d/dt (e, e') = [[0, I], [-Kp, -Kd]] (e, e').
 
-References: :class:`impedlib.controllers.ComputedTorque` (03.1), the second-order identities (03.2) and
-:func:`numpy.linalg.eigvals` of the companion matrix (03.3).
+References: :class:`impedlib.controllers.ComputedTorque` (03.1), the closed form of the second-order free
+response (03.2) and :func:`numpy.linalg.eigvals` of the companion matrix (03.3).
 """
 
 from __future__ import annotations
 
-import numpy as np
+import math
 
-from ..spec import Case, Compare, Exercise, Mistake
-from ._common import gain_matrix as _gain
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from ...controllers import ComputedTorque
+from ...dynamics import PlanarArm
+from ..compare import Compare
+from ..model import Case, Exercise, Mistake
+from ._common import describe_matrix, random_arm, random_gain, random_spd
 from ._common import state as _a
 from ._common import validate_like_q as _validate_like_q
 from ._common import wrap as _wrap
@@ -33,8 +41,6 @@ __all__ = ["EXERCISES"]
 
 def computed_torque_reference(arm, q, qd, q_d, qd_d, qdd_d, Kp, Kd):
     """The computed-torque tracking torque (N m), from :class:`impedlib.ComputedTorque`."""
-    from ...controllers import ComputedTorque
-
     ref = tuple(np.asarray(v, dtype=float) for v in (q_d, qd_d, qdd_d))
     ctrl = ComputedTorque(arm, Kp=Kp, Kd=Kd, reference=lambda t: ref)
     return np.asarray(ctrl(0.0, np.asarray(q, dtype=float), np.asarray(qd, dtype=float),
@@ -42,17 +48,19 @@ def computed_torque_reference(arm, q, qd, q_d, qd_d, qdd_d, Kp, Kd):
 
 
 def _ct(arm, q, qd, q_d, qd_d, qdd_d, Kp, Kd, *, regulation=False, coriolis=True, gravity=True,
-        friction=True, m_inside=True, wrap=True, bracket_sign=1.0):
-    q, qd, q_d, qd_d, qdd_d = (np.asarray(v, dtype=float) for v in (q, qd, q_d, qd_d, qdd_d))
+        friction=True, m_inside=True, wrap=True, bracket_sign=1.0, wrap_velocity=False):
+    q, qd, q_d, qd_d, qdd_d, Kp, Kd = (np.asarray(v, dtype=float) for v in (q, qd, q_d, qd_d, qdd_d, Kp, Kd))
     n = q.shape[0]
-    Kp, Kd = _gain(Kp, n), _gain(Kd, n)
     e = q - q_d
     if wrap:
         e = _wrap(e)
+    ed = qd - qd_d
+    if wrap_velocity:
+        ed = _wrap(ed)
     if regulation:
         fb, ff = -(Kp @ e) - Kd @ qd, np.zeros(n)
     else:
-        fb, ff = -(Kp @ e) - Kd @ (qd - qd_d), qdd_d
+        fb, ff = -(Kp @ e) - Kd @ ed, qdd_d
     M = arm.mass_matrix(q)
     if m_inside:
         tau = bracket_sign * (M @ (ff + fb))
@@ -91,6 +99,10 @@ def _ct_unwrapped(*a):
     return _ct(*a, wrap=False)
 
 
+def _ct_wrapped_velocity(*a):
+    return _ct(*a, wrap_velocity=True)
+
+
 def _ct_bracket_sign(*a):
     return _ct(*a, bracket_sign=-1.0)
 
@@ -101,48 +113,75 @@ def _ct_swapped(arm, q, qd, q_d, qd_d, qdd_d, Kp, Kd):
 
 def _ct_velocity_error_sign(arm, q, qd, q_d, qd_d, qdd_d, Kp, Kd):
     # damping on qd_d - qd while the position error keeps e = q - q_d
-    q, qd, q_d, qd_d, qdd_d = (np.asarray(v, dtype=float) for v in (q, qd, q_d, qd_d, qdd_d))
-    n = q.shape[0]
-    a = qdd_d - _gain(Kd, n) @ (qd_d - qd) - _gain(Kp, n) @ _wrap(q - q_d)
+    q, qd, q_d, qd_d, qdd_d, Kp, Kd = (np.asarray(v, dtype=float) for v in (q, qd, q_d, qd_d, qdd_d, Kp, Kd))
+    a = qdd_d - Kd @ (qd_d - qd) - Kp @ _wrap(q - q_d)
     return arm.mass_matrix(q) @ a + arm.coriolis(q, qd) + arm.friction(qd) + arm.gravity(q)
 
 
-def _ct_cases(rng):
-    from ...dynamics import PlanarArm
+def _ct_random(rng, count=6):
+    """Fresh 03.1 cases: arms of 1 to 4 links, gain matrices from omega_n and zeta (diagonal or rotated),
+    angles anywhere on the circle and velocity errors up to 6 rad/s (beyond pi: they must not be wrapped)."""
+    cases = []
+    for k in range(count):
+        n = int(rng.integers(1, 5))
+        arm = random_arm(rng, n)
+        q, q_d = rng.uniform(-np.pi, np.pi, size=(2, n))
+        qd = rng.uniform(-3.0, 3.0, size=n)
+        qd_d = qd - rng.choice([-1.0, 1.0], size=n) * rng.uniform(0.0, 6.0, size=n)
+        qdd_d = rng.uniform(-5.0, 5.0, size=n)
+        full = bool(rng.random() < 0.5)
+        Kp = random_gain(rng, n, 9.0, 225.0, full=full)
+        Kd = random_gain(rng, n, 6.0, 30.0, full=full)
+        cases.append(Case(name=f"random {n}-link case {k + 1}", args=(arm, q, qd, q_d, qd_d, qdd_d, Kp, Kd),
+                          description=f"q = {np.round(q, 3)}, qd = {np.round(qd, 3)}, q_d = {np.round(q_d, 3)}, "
+                                      f"qd_d = {np.round(qd_d, 3)}, qdd_d = {np.round(qdd_d, 3)}, "
+                                      f"Kp = {describe_matrix(Kp)}, Kd = {describe_matrix(Kd)}"))
+    return cases
 
+
+def _ct_cases(rng):
     two = PlanarArm.uniform_rods(2, mass=1.0, length=0.5, damping=0.3)
     tip = PlanarArm.point_masses([1.0, 0.8], [0.7, 0.4], damping=[0.2, 0.1])
     three = PlanarArm([2.0, 1.5, 0.5], [0.6, 0.5, 0.3], damping=[0.1, 0.1, 0.05])
+    pendulum = PlanarArm.uniform_rods(1, mass=1.0, length=0.5, damping=0.1)
     kp_full = np.array([[100.0, 20.0], [20.0, 64.0]])
     kd_full = np.array([[20.0, 2.0], [2.0, 16.0]])
+    kp3_full = np.array([[100.0, 10.0, -5.0], [10.0, 81.0, 8.0], [-5.0, 8.0, 49.0]])
+    kd3_full = np.array([[20.0, 1.0, 0.0], [1.0, 18.0, -2.0], [0.0, -2.0, 14.0]])
     cases = [
         Case(name="2-link arm on a moving reference",
-             args=(two, _a(0.3, 0.6), _a(0.5, -0.8), _a(0.2, 0.7), _a(0.4, -0.5), _a(1.5, -2.0), 100.0, 20.0),
-             description="Kp = 100 1/s^2, Kd = 20 1/s, joint damping 0.3 N m s/rad"),
+             args=(two, _a(0.3, 0.6), _a(0.5, -0.8), _a(0.2, 0.7), _a(0.4, -0.5), _a(1.5, -2.0),
+                   np.diag([100.0, 100.0]), np.diag([20.0, 20.0])),
+             description="Kp = diag(100, 100) 1/s^2, Kd = diag(20, 20) 1/s, joint damping 0.3 N m s/rad"),
         Case(name="2-link arm exactly on the reference",
-             args=(two, _a(1.0, -0.4), _a(0.8, 1.2), _a(1.0, -0.4), _a(0.8, 1.2), _a(-3.0, 1.0), 100.0, 20.0),
+             args=(two, _a(1.0, -0.4), _a(0.8, 1.2), _a(1.0, -0.4), _a(0.8, 1.2), _a(-3.0, 1.0),
+                   np.diag([100.0, 64.0]), np.diag([20.0, 16.0])),
              description="zero error: the torque is the inverse dynamics of the reference"),
         Case(name="tip-mass arm, full gain matrices",
              args=(tip, _a(-0.7, 1.9), _a(-1.0, 0.4), _a(-0.5, 1.5), _a(0.0, 0.6), _a(2.0, 0.5), kp_full, kd_full),
              description="symmetric positive definite Kp, Kd with off-diagonal terms"),
         Case(name="2-link arm, error across the +-pi seam",
-             args=(two, _a(3.05, 0.2), _a(0.3, 0.0), _a(-3.05, 0.1), _a(0.5, 0.2), _a(0.0, 1.0), 64.0, 16.0),
+             args=(two, _a(3.05, 0.2), _a(0.3, 0.0), _a(-3.05, 0.1), _a(0.5, 0.2), _a(0.0, 1.0),
+                   np.diag([64.0, 64.0]), np.diag([16.0, 16.0])),
              description="q1 = 3.05 rad, q1_d = -3.05 rad: the wrapped error is -0.183 rad"),
-        Case(name="3-link arm, vector gains",
+        Case(name="2-link arm, fast reference: velocity error 4.5 rad/s",
+             args=(two, _a(0.5, -0.3), _a(3.0, -1.0), _a(0.4, -0.2), _a(-1.5, 0.5), _a(2.0, -1.0),
+                   np.diag([100.0, 49.0]), np.diag([20.0, 14.0])),
+             description="qd - qd_d = (4.5, -1.5) rad/s: a velocity is not an angle, it is never wrapped"),
+        Case(name="pendulum on a moving reference",
+             args=(pendulum, _a(2.0), _a(-2.5), _a(1.7), _a(1.5), _a(-4.0), np.array([[144.0]]),
+                   np.array([[24.0]])),
+             description="n = 1, Kp = [[144]] 1/s^2, Kd = [[24]] 1/s, velocity error -4 rad/s"),
+        Case(name="3-link arm, diagonal gains",
              args=(three, _a(0.2, -0.9, 1.4), _a(0.5, 0.3, -0.6), _a(0.0, -1.0, 1.0), _a(0.3, 0.0, -0.2),
-                   _a(1.0, -1.0, 2.0), np.array([100.0, 81.0, 49.0]), np.array([20.0, 18.0, 14.0])),
-             description="gains as diagonals"),
+                   _a(1.0, -1.0, 2.0), np.diag([100.0, 81.0, 49.0]), np.diag([20.0, 18.0, 14.0])),
+             description="n = 3, gains as diagonal matrices"),
+        Case(name="3-link arm, full gains, seam and a fast joint",
+             args=(three, _a(-3.0, 0.8, 2.2), _a(1.0, -3.5, 0.4), _a(2.9, 1.0, 2.0), _a(-0.5, 1.0, 0.0),
+                   _a(0.5, 2.0, -1.0), kp3_full, kd3_full),
+             description="n = 3, joint 1's error wraps (-0.383 rad), joint 2's velocity error is -4.5 rad/s"),
     ]
-    for k in range(2):
-        q, q_d = rng.uniform(-np.pi, np.pi, size=(2, 2))
-        qd, qd_d = rng.uniform(-2.0, 2.0, size=(2, 2))
-        qdd_d = rng.uniform(-5.0, 5.0, size=2)
-        wn = rng.uniform(3.0, 15.0)
-        cases.append(Case(name=f"random 2-link case {k + 1}",
-                          args=(two, q, qd, q_d, qd_d, qdd_d, float(wn**2), float(2 * wn)),
-                          description=f"q = {np.round(q, 3)}, q_d = {np.round(q_d, 3)}, qdd_d = "
-                                      f"{np.round(qdd_d, 3)}, Kp = {wn**2:.2f}, Kd = {2 * wn:.2f}"))
-    return cases
+    return cases + _ct_random(rng, count=2)
 
 
 COMPUTED_TORQUE = Exercise(
@@ -152,87 +191,136 @@ COMPUTED_TORQUE = Exercise(
     answer_name="computed_torque",
     kind="function",
     cases=_ct_cases,
+    random_cases=_ct_random,
+    shortcuts=("ComputedTorque",),
     reference=computed_torque_reference,
     compare=Compare(rtol=1e-6, atol=1e-9, units="N m"),
     validate=_validate_like_q,
     mistakes=[
         Mistake(name="the regulation law used for tracking",
                 hint="You used the lecture's regulation law, which is made for a constant target. A moving "
-                     "reference needs the tracking form of section 2: its own acceleration as feed-forward and "
-                     "damping on the velocity ERROR.",
+                     "reference needs the tracking form of section 2 (what does the reference's own motion "
+                     "add to the desired acceleration, and which velocity should be damped?).",
                 wrong=_ct_regulation),
         Mistake(name="missing Coriolis term",
-                hint="Add the Coriolis/centrifugal torques arm.coriolis(q, qd) = C(q, qd) qd: the law cancels "
-                     "ALL of the nonlinear dynamics.",
+                hint="Your torque leaves the Coriolis/centrifugal torques uncancelled: the law cancels ALL of "
+                     "the nonlinear dynamics (arm.coriolis).",
                 wrong=_ct_no_coriolis),
         Mistake(name="missing gravity term",
-                hint="Add g(q) (arm.gravity(q)): without it the arm sags by about M^-1 g / Kp.",
+                hint="Your torque leaves gravity uncancelled (arm.gravity): the arm would sag.",
                 wrong=_ct_no_gravity),
         Mistake(name="missing friction term",
-                hint="The plant has viscous joint friction B qd (arm.friction(qd)); cancel it too.",
+                hint="The plant has viscous joint friction (arm.friction); your torque does not cancel it.",
                 wrong=_ct_no_friction),
         Mistake(name="M applied outside the feedback",
-                hint="M(q) must multiply the whole commanded acceleration (feed-forward AND feedback), not only "
-                     "the reference acceleration: otherwise the error dynamics are M e'' + Kd e' + Kp e = 0, "
-                     "coupled and configuration-dependent.",
+                hint="Your M(q) multiplies only part of the commanded acceleration: substitute your torque into "
+                     "the plant and you will find coupled, configuration-dependent error dynamics instead of "
+                     "the linear ones of section 2.",
                 wrong=_ct_m_outside),
         Mistake(name="sign of the bracket",
-                hint="The whole M(q)[...] term has the wrong sign: the feedback must pull the error back "
-                     "(e = q - q_d), and the lecture's -M[Kp e + Kd e' - qdd_d] is section 2's bracket with the "
-                     "minus sign taken out.",
+                hint="Your whole M(q)[...] term has the wrong sign: the feedback pushes the error away from "
+                     "zero. Substitute your torque into the plant and compare with section 2.",
                 wrong=_ct_bracket_sign),
         Mistake(name="unwrapped angle error",
                 hint="Wrap the position error to (-pi, pi]: q = 3.05 and q_d = -3.05 rad are 0.18 rad apart.",
                 wrong=_ct_unwrapped),
+        Mistake(name="velocity error wrapped",
+                hint="You wrapped the velocity error. Only angles live on the circle: a velocity error of "
+                     "4.5 rad/s is 4.5 rad/s, not 4.5 - 2 pi. Wrap the position error only.",
+                wrong=_ct_wrapped_velocity),
         Mistake(name="Kp and Kd swapped",
-                hint="Kp (1/s^2) multiplies the position error and Kd (1/s) the velocity error: you swapped them.",
+                hint="Kp (1/s^2) and Kd (1/s) are swapped: look at their units.",
                 wrong=_ct_swapped),
         Mistake(name="velocity error sign (qd_d - qd)",
-                hint="The velocity error is e' = qd - qd_d, the derivative of e = q - q_d: with qd_d - qd the "
+                hint="Your velocity error has the opposite sign of the derivative of e = q - q_d, so the "
                      "damping term pumps energy in instead of removing it.",
                 wrong=_ct_velocity_error_sign),
     ],
     hint="Substitute your torque into the plant M qdd + C qd + B qd + g = tau (section 2): every model term must "
-         "cancel and leave e'' + Kd e' + Kp e = 0 with e = wrap(q - q_d). Gains may be scalars, vectors (diagonal) "
-         "or matrices: turn them into n x n matrices first.",
+         "cancel and leave linear error dynamics with e = wrap(q - q_d). It must work for any number of joints "
+         "n and for full n x n gain matrices.",
 )
 
 
 # ------------------------------------------------------------------------------------------------------
-# 03.2 gains from natural frequency and damping ratio
+# 03.2 gains from a response specification (overshoot and peak time)
 # ------------------------------------------------------------------------------------------------------
 
-def gains_reference(omega_n, zeta):
-    """(Kp, Kd) = (omega_n^2, 2 zeta omega_n) in (1/s^2, 1/s); omega_n in rad/s."""
-    return float(omega_n) ** 2, 2.0 * float(zeta) * float(omega_n)
+def gains_reference(overshoot, t_peak):
+    """(Kp, Kd) (1/s^2, 1/s) giving a free error response with first extreme -overshoot e0 at t_peak (s).
+
+    e(t) = e0 exp(-zeta omega_n t) [cos omega_d t + zeta / sqrt(1 - zeta^2) sin omega_d t] has its first
+    extreme after t = 0 at omega_d t = pi, where e = -e0 exp(-zeta pi / sqrt(1 - zeta^2)) (the classical
+    overshoot of a second-order step response; Franklin, Powell & Emami-Naeini, Feedback Control of Dynamic
+    Systems, 3.4). So zeta = -ln p / sqrt(pi^2 + ln^2 p) and omega_n = pi / (t_peak sqrt(1 - zeta^2)).
+    """
+    log_p = math.log(float(overshoot))
+    zeta = -log_p / math.sqrt(math.pi**2 + log_p**2)
+    omega_n = math.pi / (float(t_peak) * math.sqrt(1.0 - zeta**2))
+    return omega_n**2, 2.0 * zeta * omega_n
 
 
-def _gains_hz(omega_n, zeta):
-    w = 2 * np.pi * omega_n
-    return w**2, 2 * zeta * w
+def _gains_from(zeta, omega_n):
+    return omega_n**2, 2.0 * zeta * omega_n
 
 
-def _gains_no_two(omega_n, zeta):
-    return omega_n**2, zeta * omega_n
+def _zeta(p):
+    log_p = math.log(p)
+    return -log_p / math.sqrt(math.pi**2 + log_p**2)
 
 
-def _gains_not_squared(omega_n, zeta):
-    return omega_n, 2 * zeta * omega_n
+def _gains_wd_for_wn(p, t_peak):
+    return _gains_from(_zeta(p), math.pi / t_peak)
 
 
-def _gains_swapped(omega_n, zeta):
-    return 2 * zeta * omega_n, omega_n**2
+def _gains_small_zeta(p, t_peak):
+    zeta = -math.log(p) / math.pi
+    return _gains_from(zeta, math.pi / (t_peak * math.sqrt(abs(1.0 - zeta**2))))
+
+
+def _gains_full_period(p, t_peak):
+    zeta = _zeta(p)
+    return _gains_from(zeta, 2.0 * math.pi / (t_peak * math.sqrt(1.0 - zeta**2)))
+
+
+def _gains_hz(p, t_peak):
+    zeta = _zeta(p)
+    return _gains_from(zeta, 1.0 / (2.0 * t_peak * math.sqrt(1.0 - zeta**2)))
+
+
+def _gains_no_two(p, t_peak):
+    kp, kd = gains_reference(p, t_peak)
+    return kp, kd / 2.0
+
+
+def _gains_not_squared(p, t_peak):
+    kp, kd = gains_reference(p, t_peak)
+    return math.sqrt(kp), kd
+
+
+def _gains_swapped(p, t_peak):
+    kp, kd = gains_reference(p, t_peak)
+    return kd, kp
+
+
+def _gains_random(rng):
+    cases = []
+    for k in range(3):
+        p, tp = float(rng.uniform(0.05, 0.6)), float(rng.uniform(0.05, 2.0))
+        cases.append(Case(name=f"random {k + 1}: overshoot {p:.4f}, t_peak = {tp:.4f} s", args=(p, tp)))
+    return cases
 
 
 def _gains_cases(rng):
-    cases = [
-        Case(name="omega_n = 10 rad/s, zeta = 0.7", args=(10.0, 0.7)),
-        Case(name="omega_n = 4 rad/s, zeta = 1 (critical damping)", args=(4.0, 1.0)),
-        Case(name="omega_n = 25 rad/s, zeta = 0.3", args=(25.0, 0.3)),
-    ]
-    wn, z = rng.uniform(2.0, 40.0), rng.uniform(0.2, 1.5)
-    cases.append(Case(name=f"random: omega_n = {wn:.3f} rad/s, zeta = {z:.3f}", args=(float(wn), float(z))))
-    return cases
+    return [
+        Case(name="overshoot 4.6 %, t_peak = 0.44 s", args=(0.046, 0.44),
+             description="about zeta = 0.7, the lesson's usual damping"),
+        Case(name="overshoot 20 %, t_peak = 0.25 s", args=(0.2, 0.25)),
+        Case(name="overshoot 5 %, t_peak = 0.1 s", args=(0.05, 0.1),
+             description="well damped (zeta = 0.69) and fast"),
+        Case(name="overshoot 60 %, t_peak = 1.5 s", args=(0.6, 1.5),
+             description="lightly damped (zeta = 0.16) and slow"),
+    ] + _gains_random(rng)[:1]
 
 
 def _validate_pair(got, case):
@@ -249,29 +337,48 @@ def _validate_pair(got, case):
 
 GAINS = Exercise(
     id="03.2",
-    title="Gains from natural frequency and damping ratio",
-    points=1,
-    answer_name="gains_from_specs",
+    title="Gains from a response specification (overshoot and peak time)",
+    points=2,
+    answer_name="gains_from_response",
     kind="function",
     cases=_gains_cases,
+    random_cases=_gains_random,
     reference=gains_reference,
     compare=Compare(rtol=1e-9, atol=1e-12, units="(1/s^2, 1/s)"),
     validate=_validate_pair,
     mistakes=[
-        Mistake(name="Hz for rad/s",
-                hint="omega_n is already an angular frequency in rad/s: do not multiply it by 2 pi.",
+        Mistake(name="omega_d taken for omega_n",
+                hint="t_peak fixes the frequency of the damped oscillation, omega_d, which is not the natural "
+                     "frequency omega_n that enters the gains: see how the two are related in the response "
+                     "formula.",
+                wrong=_gains_wd_for_wn),
+        Mistake(name="small-damping approximation of zeta",
+                hint="Your zeta is the small-damping approximation: the exponent of the overshoot also "
+                     "contains sqrt(1 - zeta^2). Solve the overshoot equation for zeta exactly.",
+                wrong=_gains_small_zeta),
+        Mistake(name="t_peak taken as a full period",
+                hint="The first extreme after the start comes after HALF a period of the damped oscillation, "
+                     "not a full one: find where de/dt vanishes first for t > 0.",
+                wrong=_gains_full_period),
+        Mistake(name="frequency in Hz",
+                hint="Your frequency is in hertz (cycles per second); the response formula and the gains use "
+                     "angular frequencies in rad/s.",
                 wrong=_gains_hz),
-        Mistake(name="Kd = zeta omega_n",
-                hint="Compare s^2 + Kd s + Kp with s^2 + 2 zeta omega_n s + omega_n^2: Kd = 2 zeta omega_n.",
+        Mistake(name="Kd missing a factor 2",
+                hint="Your Kd is half the right value: match the damping coefficient of e'' + Kd e' + Kp e = 0 "
+                     "term by term with the standard form of section 4.",
                 wrong=_gains_no_two),
         Mistake(name="Kp = omega_n",
-                hint="The stiffness term of the characteristic polynomial is omega_n^2: Kp = omega_n**2.",
+                hint="Your Kp has the units of a frequency (1/s), not 1/s^2: match the stiffness coefficient "
+                     "with the standard form of section 4.",
                 wrong=_gains_not_squared),
         Mistake(name="Kp and Kd swapped",
                 hint="Return the pair in the order (Kp, Kd).",
                 wrong=_gains_swapped),
     ],
-    hint="Match e'' + Kd e' + Kp e = 0 with e'' + 2 zeta omega_n e' + omega_n^2 e = 0.",
+    hint="Differentiate the free response e(t) of section 4, find its first zero for t > 0, evaluate e there, "
+         "then solve the two resulting equations for zeta and omega_n, and match the standard form for the gains. "
+         "Test by hand: a smaller overshoot needs a larger zeta.",
 )
 
 
@@ -302,6 +409,16 @@ def _eig_swapped(Kp, Kd):
     return eigenvalues_reference(Kd, Kp)
 
 
+def _eig_random(rng):
+    cases = []
+    for k in range(3):
+        n = int(rng.integers(1, 5))
+        Kp, Kd = random_spd(rng, n, 4.0, 400.0), random_spd(rng, n, 0.5, 40.0)
+        cases.append(Case(name=f"random {n}-joint gains {k + 1}", args=(Kp, Kd),
+                          description=f"symmetric positive definite {n}x{n} Kp and Kd"))
+    return cases
+
+
 def _eig_cases(rng):
     a = rng.normal(size=(3, 3))
     kp3 = a @ a.T + 3 * np.eye(3)
@@ -320,8 +437,6 @@ def _eig_cases(rng):
 
 
 def _match(expected, got, case):
-    from scipy.optimize import linear_sum_assignment
-
     exp = np.asarray(expected, dtype=complex).reshape(-1)
     try:
         g = np.asarray(got, dtype=complex).reshape(-1)
@@ -347,6 +462,7 @@ EIGENVALUES = Exercise(
     answer_name="error_eigenvalues",
     kind="function",
     cases=_eig_cases,
+    random_cases=_eig_random,
     reference=eigenvalues_reference,
     compare=_match,
     mistakes=[
