@@ -101,6 +101,8 @@ html_theme_options = {
         "Instructor edition: solutions are folded under each exercise." if VARIANT == "instructor" else ""
     ),
 }
+# one search box: the header's search button (the theme's default sidebar adds a second search field)
+html_sidebars = {"**": ["navbar-logo.html", "icon-links.html", "sbt-sidebar-nav.html"]}
 html_context = {"default_mode": "light"}  # pydata theme: a mode, or it logs a console error
 html_last_updated_fmt = None
 html_show_sourcelink = False

@@ -59,6 +59,37 @@ def test_instructor_copy_folds_solutions_and_nothing_else():
     assert staged.cells[3].metadata.mystnb["code_prompt_show"] == "Show the solution"
 
 
+def test_instructor_copy_hides_the_solution_markers_but_keeps_the_solution():
+    nb = _lesson_nb()
+    nb.cells[2].source = "def f():\n    ### BEGIN SOLUTION\n    return 1\n    ### END SOLUTION\n"
+    nb.cells[4].source = "Why?\n### BEGIN SOLUTION\nBecause.\n### END SOLUTION\n"
+    staged = prepare_notebook(nb, "instructor")
+    assert staged.cells[3].source == "def f():\n    return 1\n"
+    assert staged.cells[5].source == "Why?\nBecause.\n"
+    assert "### BEGIN SOLUTION" in nb.cells[2].source  # the solution notebook itself is untouched
+
+
+def test_downloads_are_replaced_by_the_lessons_themselves(tmp_path):
+    lesson = tmp_path / "02_x.ipynb"
+    lesson.write_text('{"the": "lecture"}')
+    site = tmp_path / "site" / "_sources" / "lessons"
+    site.mkdir(parents=True)
+    (site / "02_x.ipynb").write_text('{"the": "staged copy"}')
+    (site / "index.md.txt").write_text("page")
+    assert book.ship_lesson_downloads(tmp_path / "site", [lesson]) == [site / "02_x.ipynb"]
+    assert (site / "02_x.ipynb").read_text() == '{"the": "lecture"}'
+    assert (site / "index.md.txt").read_text() == "page"
+
+
+def test_the_book_extra_can_build_the_book_alone():
+    import tomllib
+
+    extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    book_names = {re.split(r"[<>=\[ ]", d, maxsplit=1)[0].lower() for d in extras["book"]}
+    # what book/conf.py loads, and what executing the lessons imports beyond the core dependencies
+    assert {"sphinx", "myst-nb", "sphinx-book-theme", "sphinx-togglebutton", "ipykernel", "ipywidgets"} <= book_names
+
+
 def test_staged_copy_is_valid_nbformat_and_stable():
     old = _lesson_nb()
     old.nbformat_minor = 4
@@ -233,6 +264,25 @@ def test_instructor_edition_folds_each_solution(instructor_site):
             assert "Show the solution" in body
             folded += 1
     assert folded > 0
+
+
+@needs_lessons
+@pytest.mark.slow
+def test_download_is_the_lecture_students_run(student_site):
+    lessons = find_lessons(ROOT / "lectures")
+    for path in lessons:
+        (copy_,) = (student_site / "_sources").rglob(path.name)
+        assert copy_.read_bytes() == path.read_bytes(), path.name  # widgets work: not the staged copy
+    page = (student_site / "lessons" / f"{lessons[0].stem}.html").read_text(encoding="utf-8")
+    assert f"_sources/lessons/{lessons[0].name}" in page  # the download button points at it
+
+
+@needs_lessons
+@pytest.mark.slow
+def test_one_search_box(student_site):
+    html = (student_site / "index.html").read_text(encoding="utf-8")
+    assert html.count('class="search-button-field') == 0
+    assert html.count("search-button__button") + html.count('class="btn search-button') >= 1
 
 
 @needs_lessons

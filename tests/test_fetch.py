@@ -51,6 +51,8 @@ def test_a_changed_lesson_is_kept_and_the_new_version_lands_beside_it(tmp_path, 
     first, second = (p.name for p in lesson_notebooks(source))
     mine = (dest / first).read_bytes().replace(b"NotImplementedError", b"NotImplementedError  # mine", 1)
     (dest / first).write_bytes(mine)
+    same = fetch(dest, source=source)  # nothing newer to offer: the changed lesson is simply left alone
+    assert same.yours == [first] and not same.beside and not list(dest.glob("*.new*.ipynb"))
     # a new release changes both lessons
     for name in (first, second):
         (source / name).write_bytes((source / name).read_bytes() + b"\n")

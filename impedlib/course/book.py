@@ -50,7 +50,7 @@ import nbformat
 import impedlib
 
 from ..errors import ImpedlibError, ParameterError
-from .layout import course_root, lesson_notebooks
+from .layout import course_root, lesson_notebooks, solution_marker
 
 __all__ = [
     "VARIANTS",
@@ -62,6 +62,7 @@ __all__ = [
     "ensure_mathjax",
     "execute_into_cache",
     "find_external_references",
+    "ship_lesson_downloads",
     "build_book",
     "add_arguments",
     "run",
@@ -230,11 +231,14 @@ def prepare_notebook(nb, variant: str, digest: str = ""):
         cell.setdefault("id", f"cell-{i}")
     for cell in nb.cells:
         tags = cell.get("metadata", {}).get("tags", [])
+        if variant == "instructor" and cell.get("cell_type") == "markdown":
+            cell["source"] = _without_markers(cell.get("source", ""))
         if cell.get("cell_type") != "code":
             continue
         if variant == "student" and ("exercise" in tags or "check" in tags):
             _add_tag(cell, "raises-exception")
         elif variant == "instructor" and "exercise" in tags:
+            cell["source"] = _without_markers(cell.get("source", ""))
             _add_tag(cell, "hide-input")
             cell["metadata"].setdefault("mystnb", {}).update(
                 code_prompt_show="Show the solution", code_prompt_hide="Hide the solution")
@@ -246,6 +250,49 @@ def prepare_notebook(nb, variant: str, digest: str = ""):
     setup["metadata"] = {"tags": ["remove-cell"]}
     nb.cells.insert(0, setup)
     return nb
+
+
+def _without_markers(source) -> str:
+    """A cell's source without its ``### BEGIN/END SOLUTION`` lines (the instructor reads the solution)."""
+    text = "".join(source) if isinstance(source, list) else source
+    return "".join(line for line in text.splitlines(keepends=True) if solution_marker(line) is None)
+
+
+def ship_lesson_downloads(out: Path, lessons: Sequence[Path]) -> list[Path]:
+    """Make the site's ``.ipynb`` downloads the lessons themselves, not the book's staged copies.
+
+    Sphinx copies each page's source (the staged notebook: a hidden set-up cell, widgets replaced by a
+    static note) into ``_sources/``, which the download button links to. Each copy is replaced by the
+    lesson as students run it (for the student edition the lecture, widgets working).
+
+    Parameters
+    ----------
+    out : Path
+        The built site.
+    lessons : sequence of Path
+        The lesson notebooks the book was staged from.
+
+    Returns
+    -------
+    list of Path
+        The files replaced.
+
+    Examples
+    --------
+    >>> ship_lesson_downloads(Path("/nonexistent"), [])
+    []
+    """
+    by_name = {Path(p).name: Path(p) for p in lessons}
+    replaced = []
+    sources = Path(out) / "_sources"
+    if not sources.is_dir():
+        return replaced
+    for copy_ in sorted(sources.rglob("*.ipynb")):
+        lesson = by_name.get(copy_.name)
+        if lesson is not None:
+            shutil.copyfile(lesson, copy_)
+            replaced.append(copy_)
+    return replaced
 
 
 def _write_if_changed(path: Path, text: str) -> bool:
@@ -665,6 +712,7 @@ def build_book(variant: str = "student", out: Path | None = None, *, source: Pat
     if proc.returncode != 0:
         detail = f"\n{proc.stdout}\n{proc.stderr}" if quiet else ""
         raise BookError(f"sphinx-build failed (exit {proc.returncode}): {' '.join(cmd)}{detail}")
+    ship_lesson_downloads(out, find_lessons(root / _LESSON_SOURCE[variant] if source is None else Path(source)))
     external = find_external_references(out)
     if external:
         lines = "\n".join(f"  {f}: {u}" for f, u in external[:20])

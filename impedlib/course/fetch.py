@@ -62,6 +62,8 @@ class FetchReport:
         Lessons the student had not changed, replaced by the new version.
     unchanged : list of str
         Lessons already identical to the shipped version.
+    yours : list of str
+        Lessons the student changed, with no newer version to offer (left alone).
     beside : dict
         ``{lesson the student changed: name of the new version written beside it}``.
     already_beside : dict
@@ -72,6 +74,7 @@ class FetchReport:
     added: list = field(default_factory=list)
     updated: list = field(default_factory=list)
     unchanged: list = field(default_factory=list)
+    yours: list = field(default_factory=list)
     beside: dict = field(default_factory=dict)
     already_beside: dict = field(default_factory=dict)
 
@@ -83,10 +86,11 @@ class FetchReport:
         >>> FetchReport(Path("c"), added=["01_a.ipynb"]).summary()
         '1 lesson(s) in c: 1 added'
         """
-        total = len(self.added) + len(self.updated) + len(self.unchanged) + len(self.beside) + \
-            len(self.already_beside)
+        total = sum(len(x) for x in (self.added, self.updated, self.unchanged, self.yours, self.beside,
+                                     self.already_beside))
         parts = [f"{len(v)} {k}" for k, v in (("added", self.added), ("updated", self.updated),
-                                              ("unchanged", self.unchanged)) if v]
+                                              ("unchanged", self.unchanged), ("yours, no newer version", self.yours))
+                 if v]
         if self.beside or self.already_beside:
             parts.append(f"{len(self.beside) + len(self.already_beside)} kept (you changed them)")
         lines = [f"{total} lesson(s) in {self.folder}: " + (", ".join(parts) or "nothing to do")]
@@ -185,6 +189,8 @@ def fetch(folder: str | os.PathLike = ".", *, source: str | os.PathLike | None =
             elif current is not None and current == fetched:
                 _write_atomic(target, data)
                 report.updated.append(name)
+            elif fetched == digest:
+                report.yours.append(name)  # changed by the student, and we have nothing newer
             else:
                 new_name, present = _beside_name(folder, name, data)
                 if present:

@@ -1,0 +1,146 @@
+"""The course from the built package alone: what the archives carry, and a student's session from a wheel.
+
+``test_archives_*`` build the wheel and the sdist (hatchling, no network) and read their member lists.
+The slow test installs the wheel with its ``lab`` extra into a fresh venv (pip's cache makes this quick
+after the first run), in a folder outside the checkout, and runs what a student runs: ``impedlib fetch``,
+a ``check`` in a kernel, ``impedlib lab`` (up and serving a lesson over HTTP, stopped by its pid), and a
+second ``fetch`` that keeps the student's edit.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import secrets
+import signal
+import socket
+import subprocess
+import sys
+import tarfile
+import time
+import urllib.request
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from impedlib.course.layout import PACKAGED_LESSONS, lesson_notebooks
+
+ROOT = Path(__file__).resolve().parent.parent
+LESSONS = [p.name for p in lesson_notebooks(ROOT / "lectures")]
+
+
+@pytest.fixture(scope="module")
+def archives(tmp_path_factory):
+    out = tmp_path_factory.mktemp("dist")
+    subprocess.run([sys.executable, "-m", "hatchling", "build", "-t", "wheel", "-t", "sdist", "-d", str(out)],
+                   cwd=ROOT, check=True, capture_output=True, text=True, timeout=300)
+    (wheel,) = out.glob("impedlib-*.whl")
+    (sdist,) = out.glob("impedlib-*.tar.gz")
+    return wheel, sdist
+
+
+def test_archives_carry_the_lectures_and_never_the_solutions(archives):
+    wheel, sdist = archives
+    wheel_names = zipfile.ZipFile(wheel).namelist()
+    with tarfile.open(sdist) as tar:
+        sdist_names = tar.getnames()
+    assert LESSONS and sorted(n.rsplit("/", 1)[1] for n in wheel_names
+                              if n.startswith(f"impedlib/course/{PACKAGED_LESSONS}/")) == LESSONS
+    for names in (wheel_names, sdist_names):
+        assert not [n for n in names if "/solutions/" in f"/{n}" or n.startswith("solutions/")]
+    # the sdist keeps what a wheel is built from (the package and lectures/), and the tests
+    top = {n.split("/", 2)[1] for n in sdist_names if n.count("/") >= 1}
+    assert {"impedlib", "lectures", "tests", "pyproject.toml"} <= top
+    assert any(n.endswith("impedlib/course/layout.py") for n in wheel_names)
+    entry = [n for n in wheel_names if n.endswith("entry_points.txt")]
+    assert entry and "impedlib = impedlib.course.cli:main" in zipfile.ZipFile(wheel).read(entry[0]).decode()
+
+
+def _clean_env(home: Path) -> dict:
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "JUPYTER", "VIRTUAL_ENV"))}
+    env.update(HOME=str(home), JUPYTER_CONFIG_DIR=str(home / "config"), JUPYTER_RUNTIME_DIR=str(home / "runtime"),
+               JUPYTER_DATA_DIR=str(home / "data"), IPYTHONDIR=str(home / "ipython"), MPLBACKEND="Agg",
+               PIP_DISABLE_PIP_VERSION_CHECK="1", XDG_CACHE_HOME=os.environ.get("XDG_CACHE_HOME",
+                                                                                str(Path.home() / ".cache")))
+    return env
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+_KERNEL_CHECK = """
+import json, sys, nbformat
+from nbclient import NotebookClient
+nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(
+    "import impedlib\\nfrom impedlib.grading import check, get_exercise\\nprint(impedlib.__file__)\\n"
+    "check('02.1', get_exercise('02.1').reference);")])
+NotebookClient(nb, kernel_name="python3", timeout=300).execute()
+print(json.dumps([o.get("text", "") for o in nb.cells[0].outputs]))
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_a_student_session_from_the_wheel_alone(archives, tmp_path):
+    wheel, _ = archives
+    home, work, venv = tmp_path / "home", tmp_path / "student", tmp_path / "venv"
+    home.mkdir()
+    work.mkdir()
+    env = _clean_env(home)
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, env=env, timeout=120)
+    py, impedlib_cmd = venv / "bin" / "python", venv / "bin" / "impedlib"
+    subprocess.run([str(py), "-m", "pip", "install", "-q", f"{wheel}[lab]"], check=True, env=env, cwd=work,
+                   timeout=900)
+
+    def run(*args, **kw):
+        return subprocess.run([str(a) for a in args], env=env, cwd=work, capture_output=True, text=True,
+                              timeout=300, **kw)
+
+    # fetch: every lesson, from the installed package (not from this checkout)
+    first = run(impedlib_cmd, "fetch", "course")
+    assert first.returncode == 0, first.stderr
+    course = work / "course"
+    assert [p.name for p in lesson_notebooks(course)] == LESSONS
+    # check in a kernel of the venv
+    out = run(py, "-c", _KERNEL_CHECK)
+    assert out.returncode == 0, out.stderr[-3000:]
+    texts = "".join(json.loads(out.stdout.strip().splitlines()[-1]))
+    assert str(venv) in texts and "02.1 passed" in texts, texts
+    # lab: opens the folder that holds the lessons, serves a lesson, stops on SIGTERM by pid
+    port, token = _free_port(), secrets.token_hex(8)
+    log = open(tmp_path / "lab.log", "w")
+    proc = subprocess.Popen([str(impedlib_cmd), "lab", "--", "--no-browser", f"--port={port}", "--ip=127.0.0.1",
+                             f"--ServerApp.token={token}", "--ServerApp.port_retries=0"],
+                            env=env, cwd=course, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    try:
+        url = f"http://127.0.0.1:{port}/api/contents/{LESSONS[1]}?content=0"
+        deadline = time.monotonic() + 180
+        while True:
+            assert proc.poll() is None, (tmp_path / "lab.log").read_text()[-3000:]
+            try:
+                req = urllib.request.Request(url, headers={"Authorization": f"token {token}"})
+                with urllib.request.urlopen(req, timeout=3) as resp:
+                    assert json.load(resp)["name"] == LESSONS[1]
+                    break
+            except OSError:
+                assert time.monotonic() < deadline, (tmp_path / "lab.log").read_text()[-3000:]
+                time.sleep(0.5)
+        os.kill(proc.pid, signal.SIGTERM)
+        assert proc.wait(timeout=60) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        log.close()
+    # a student's edit survives a second fetch
+    lesson = course / LESSONS[1]
+    edited = lesson.read_text().replace("NotImplementedError", "NotImplementedError  # my attempt", 1)
+    lesson.write_text(edited)
+    second = run(impedlib_cmd, "fetch", "course")
+    assert second.returncode == 0, second.stderr
+    assert lesson.read_text() == edited
+    assert "1 yours, no newer version" in second.stdout  # same release: nothing to put beside it
+    assert not list(course.glob("*.new*.ipynb"))
