@@ -5,13 +5,14 @@ Exercises
 05.1 (2 points) ``port_power(f_int, v)``: the power (W) the robot delivers to the environment through the
      interaction port, sample by sample, P = -f_int . v.
 05.2 (2 points) ``robot_force(K, x, x_d)``: the static force (N) a robot with active stiffness K applies ON
-     its environment when its end point is held at x while its virtual set point is x_d:
+     its environment when its end point is held at x while its virtual set point is x_d (K a 2x2 matrix):
      -f_int = -K (x - x_d) = K (x_d - x) (docs/conventions.md: f_int is the force of the environment on the robot).
 
 (The numbers follow the order of the notebook: the port comes first.)
 
 References: closed forms of the static impedance relation f_int = K (xi - xi_d) (the lecture) and of the port
 power; :meth:`impedlib.environments.Crank.handle_force` gives -f_int for the crank of the lesson.
+Neither has a library shortcut (the lesson's own code computes the port power inline, after the exercise).
 """
 
 from __future__ import annotations
@@ -24,51 +25,50 @@ from ..model import Case, Exercise, Mistake
 __all__ = ["EXERCISES"]
 
 
-def _gain(K):
-    K = np.asarray(K, dtype=float)
-    if K.ndim == 0:
-        return K * np.eye(2)
-    if K.ndim == 1:
-        return np.diag(K)
-    return K
-
-
 # ------------------------------------------------------------------------------------------------------
 # 05.2 the static force a robot applies
 # ------------------------------------------------------------------------------------------------------
 
 def robot_force_reference(K, x, x_d):
     """-f_int = K (x_d - x) (N): the force the robot applies on the environment in a static contact."""
-    return _gain(K) @ (np.asarray(x_d, dtype=float) - np.asarray(x, dtype=float))
+    return np.asarray(K, dtype=float) @ (np.asarray(x_d, dtype=float) - np.asarray(x, dtype=float))
 
 
 def _rf_sign(K, x, x_d):
-    return _gain(K) @ (np.asarray(x, dtype=float) - np.asarray(x_d, dtype=float))
+    return np.asarray(K, dtype=float) @ (np.asarray(x, dtype=float) - np.asarray(x_d, dtype=float))
 
 
 def _rf_elementwise(K, x, x_d):
     return np.asarray(K, dtype=float) * (np.asarray(x_d, dtype=float) - np.asarray(x, dtype=float))
 
 
+def _rf_random(rng):
+    cases = []
+    for k in range(3):
+        a = rng.normal(size=(2, 2))
+        K = rng.uniform(50.0, 2000.0) * (a @ a.T) / np.trace(a @ a.T) + rng.uniform(20.0, 500.0) * np.eye(2)
+        x, x_d = rng.uniform(-0.5, 0.5, size=(2, 2))
+        cases.append(Case(name=f"random full stiffness and offset {k + 1}", args=(K, x, x_d),
+                          description=f"K = {np.round(K, 1).tolist()} N/m, x = {np.round(x, 3)} m, "
+                                      f"x_d = {np.round(x_d, 3)} m"))
+    return cases
+
+
 def _rf_cases(rng):
-    a = rng.normal(size=(2, 2))
-    k_rand = 300.0 * (a @ a.T) + 100.0 * np.eye(2)
     return [
         Case(name="stiff controller, handle 1 cm inside its circle",
-             args=(5000.0, np.array([0.79, 0.30]), np.array([0.80, 0.30])),
-             description="K = 5000 N/m, x = (0.79, 0.30) m, x_d = (0.80, 0.30) m"),
+             args=(np.diag([5000.0, 5000.0]), np.array([0.79, 0.30]), np.array([0.80, 0.30])),
+             description="K = diag(5000, 5000) N/m, x = (0.79, 0.30) m, x_d = (0.80, 0.30) m"),
         Case(name="compliant controller, same offset",
-             args=(200.0, np.array([0.79, 0.30]), np.array([0.80, 0.30])),
-             description="K = 200 N/m"),
+             args=(np.diag([200.0, 200.0]), np.array([0.79, 0.30]), np.array([0.80, 0.30])),
+             description="K = diag(200, 200) N/m"),
         Case(name="anisotropic diagonal stiffness",
-             args=(np.array([800.0, 50.0]), np.array([0.5, 0.42]), np.array([0.52, 0.4])),
+             args=(np.diag([800.0, 50.0]), np.array([0.5, 0.42]), np.array([0.52, 0.4])),
              description="K = diag(800, 50) N/m: stiff along x, soft along y"),
         Case(name="full stiffness matrix",
              args=(np.array([[600.0, 250.0], [250.0, 300.0]]), np.array([0.3, -0.1]), np.array([0.33, -0.08])),
              description="off-diagonal stiffness couples x and y"),
-        Case(name="random stiffness matrix and offset",
-             args=(k_rand, rng.uniform(-0.5, 0.5, size=2), rng.uniform(-0.5, 0.5, size=2))),
-    ]
+    ] + _rf_random(rng)[:1]
 
 
 def _validate_vec2(got, case):
@@ -84,24 +84,25 @@ ROBOT_FORCE = Exercise(
     answer_name="robot_force",
     kind="function",
     cases=_rf_cases,
+    random_cases=_rf_random,
     reference=robot_force_reference,
     compare=Compare(rtol=1e-6, atol=1e-9, units="N"),
     validate=_validate_vec2,
     mistakes=[
         Mistake(name="sign of f_int (force on the robot instead of by the robot)",
-                hint="K (x - x_d) is f_int, the force of the ENVIRONMENT on the robot. The robot pushes the "
-                     "environment with -f_int = K (x_d - x): towards its virtual set point.",
+                hint="You returned f_int, the force of the ENVIRONMENT on the robot. The exercise asks for the "
+                     "force the robot applies: see the sign convention in the lesson's first cell.",
                 wrong=_rf_sign),
         Mistake(name="millimetres for metres",
                 hint="Positions are in metres and K in N/m: do not convert the offset to millimetres.",
                 predicate=scaled(1000.0)),
         Mistake(name="elementwise product with a stiffness matrix",
-                hint="With a 2x2 stiffness matrix K the force is a matrix-vector product (@), while K * (...) "
-                     "broadcasts to a 2x2 array. Turn scalars and diagonals into matrices first.",
+                hint="K is a 2x2 matrix: it acts on the offset by the matrix-vector product (@), while K * (...) "
+                     "broadcasts to a 2x2 array.",
                 wrong=_rf_elementwise),
     ],
     hint="Start from the static relation of section 3, which gives f_int, the force ON the robot, and mind which "
-         "force is asked for. K may be a scalar (K I), a vector (a diagonal matrix) or a 2x2 matrix.",
+         "force is asked for. K is a 2x2 matrix (N/m).",
 )
 
 
@@ -126,6 +127,15 @@ def _pp_magnitudes(f_int, v):
 
 def _pp_no_sum(f_int, v):
     return -np.asarray(f_int, dtype=float) * np.asarray(v, dtype=float)
+
+
+def _pp_random(rng):
+    cases = []
+    for k in range(2):
+        n = int(rng.integers(1, 80))
+        cases.append(Case(name=f"random {n} samples ({k + 1})",
+                          args=(rng.normal(0.0, 10.0, size=(n, 2)), rng.normal(0.0, 0.5, size=(n, 2)))))
+    return cases
 
 
 def _pp_cases(rng):
@@ -160,13 +170,14 @@ PORT_POWER = Exercise(
     answer_name="port_power",
     kind="function",
     cases=_pp_cases,
+    random_cases=_pp_random,
     reference=port_power_reference,
     compare=Compare(rtol=1e-6, atol=1e-9, units="W"),
     validate=_validate_power,
     mistakes=[
         Mistake(name="sign convention of the port",
-                hint="f_int . v is the power the environment delivers to the ROBOT. The robot delivers "
-                     "-f_int . v: it pushes with -f_int.",
+                hint="Your sign gives the power the environment delivers to the ROBOT; the exercise asks for the "
+                     "power the robot delivers (which force does the robot apply? section 2).",
                 wrong=_pp_sign),
         Mistake(name="product of magnitudes",
                 hint="Power is the dot product f . v: only the force component along the velocity does work "
