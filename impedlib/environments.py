@@ -430,10 +430,11 @@ class Crank(Environment):
         return -self.force(0.0, x, xd, z)
 
     def bearing_force(self, x, xd, z) -> np.ndarray | float:
-        """Radial load on the bearing (N), positive when the robot pulls the crank away from its axis.
+        """Radial part of the bearing load (N), positive when the robot pulls the crank away from its axis.
 
-        The component of :meth:`handle_force` along :math:`(\\cos\\varphi, \\sin\\varphi)`. Only a
-        tangential force turns the crank; this radial part is pure bearing load, wasted effort. A stiff
+        The bearing carries the whole of :meth:`handle_force` (the crank's centre of mass sits on its axis).
+        This is its component along :math:`(\\cos\\varphi, \\sin\\varphi)`, the share that does no work:
+        only the tangential component turns the crank. A stiff
         position controller whose circle is off by e loads the bearing with about K e; a compliant
         impedance with much less. Batched over trajectories (``x``: (N, 2), ``z``: (N, 2) -> (N,)).
 
