@@ -73,7 +73,8 @@ SETUP_CELL_ID = "impedlib-book-setup"
 MATHJAX_PACKAGE = "mathjax@3"
 
 # the pages of book/ that are copied into the staging folder, and the lesson folders per variant
-_PAGES = ("index.md", "conventions.md", "api.md")
+_PAGES = ("index.md", "conventions.md", "deploy.md", "api.md")
+_DOCS = ("conventions.md", "deploy.md")  # docs/ pages the book includes (book/<name> includes _docs/<name>)
 _LESSON_SOURCE = {"student": "lectures", "instructor": "solutions"}
 # modules documented in the API reference: every public module except these
 _API_SKIP = ("impedlib.__main__", "impedlib.course.cli", "impedlib.grading.lessons")
@@ -392,8 +393,8 @@ def stage_book(variant: str, source: Path | None = None, staging: Path | None = 
     staging.mkdir(parents=True, exist_ok=True)
     for page in _PAGES:
         _write_if_changed(staging / page, (book / page).read_text(encoding="utf-8"))
-    conventions = root / "docs" / "conventions.md"
-    _write_if_changed(staging / "_docs" / "conventions.md", conventions.read_text(encoding="utf-8"))
+    for doc in _DOCS:
+        _write_if_changed(staging / "_docs" / doc, (root / "docs" / doc).read_text(encoding="utf-8"))
 
     wanted_api = set()
     for module in public_modules() if api_modules is None else api_modules:
