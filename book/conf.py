@@ -1,7 +1,7 @@
 """Sphinx configuration of the impedlib course book.
 
 Do not run ``sphinx-build`` on ``book/`` directly: build with ``impedlib book build`` (see
-``impedlib/book.py``), which stages the lessons with their cell tags into ``book/_generated/<variant>/``,
+``impedlib/course/book.py``), which stages the lessons with their cell tags into ``book/_generated/<variant>/``,
 fetches MathJax once (npm's ``mathjax@3``) so formulas render with no network, executes the lessons into
 the jupyter-cache and then calls ``sphinx-build -W -c book book/_generated/<variant> OUT``.
 

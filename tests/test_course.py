@@ -291,3 +291,66 @@ def test_exercises_out_of_order_are_an_error(dirs):
     report = course.build(sol, lec)
     assert not report.ok
     assert any("97.1 comes after 97.2" in str(e) for e in report.errors)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# impedlib.course.layout: the one definition of the notebook layout
+# ----------------------------------------------------------------------------------------------------------
+
+
+def test_layout_reads_malformed_metadata_as_absent():
+    from impedlib.course import layout
+
+    assert layout.cell_tags({"metadata": {"tags": "exercise"}}) == []
+    assert layout.cell_tags({"metadata": None}) == []
+    assert layout.cell_exercise({"metadata": {"impedlib": ["02.1"]}}) is None
+    assert layout.cell_exercise({"metadata": {"impedlib": {"exercise": ""}}}) is None
+    assert layout.notebook_lesson({"metadata": {"impedlib": {"lesson": True}}}) is None
+    assert layout.notebook_lesson({"metadata": {"impedlib": {"lesson": 7}}}) == "07"
+    assert layout.cell_source({"source": ["a", 3, "b"]}) == "ab" and layout.cell_source({"source": None}) == ""
+    code = {"cell_type": "code", "metadata": {"tags": ["exercise"], "impedlib": {"exercise": "02.1"}}}
+    assert layout.is_exercise_cell(code) and not layout.is_check_cell(code)
+    assert not layout.is_exercise_cell({**code, "cell_type": "markdown"})
+    assert layout.exercise_ids([code, code, {"cell_type": "code"}]) == ["02.1"]
+
+
+def test_layout_lesson_files_are_nn_name_ipynb_only(tmp_path):
+    from impedlib.course import layout
+
+    for name in ("02_b.ipynb", "01_a.ipynb", "02_b.new.ipynb", ".03_hidden.ipynb", "notes.ipynb", "1_x.ipynb",
+                 "04_c.txt"):
+        (tmp_path / name).write_text("{}")
+    assert [p.name for p in layout.lesson_notebooks(tmp_path)] == ["01_a.ipynb", "02_b.ipynb"]
+    assert [p.name for p in layout.notebook_files(tmp_path)] == ["01_a.ipynb", "02_b.ipynb", "02_b.new.ipynb",
+                                                                  "1_x.ipynb", "notes.ipynb"]
+    assert [p.name for p in layout.lesson_notebook_candidates(tmp_path, "02")] == ["02_b.ipynb", "01_a.ipynb"]
+    assert layout.lesson_notebooks(tmp_path / "missing") == []
+
+
+def test_layout_markers_and_course_root(tmp_path):
+    from impedlib.course import layout
+
+    assert layout.solution_marker("   ### END SOLUTION  ") == "end"
+    assert layout.has_solution_block("x\n  ### BEGIN SOLUTION\n") and not layout.has_solution_block("x")
+    (tmp_path / "solutions").mkdir()
+    assert layout.course_root(tmp_path) == tmp_path
+    assert (layout.course_root(tmp_path / "elsewhere") / "pyproject.toml").is_file()  # the checkout
+
+
+def test_lectures_name_the_kernel_jupyterlab_starts(dirs):
+    sol, lec = dirs
+    nb = make_notebook()
+    nb.metadata["widgets"] = {"state": {}}
+    write(nb, sol / "97_test.ipynb")
+    assert course.build(sol, lec).ok
+    meta = json.loads((lec / "97_test.ipynb").read_text())["metadata"]
+    assert meta["kernelspec"] == {"display_name": "Python 3 (ipykernel)", "language": "python", "name": "python3"}
+    assert meta["language_info"]["name"] == "python" and "version" not in meta["language_info"]
+    assert "widgets" not in meta and meta["impedlib"]["lesson"] == "97"
+
+
+def test_every_transform_is_one_small_class():
+    # nbgrader's pattern: the pipeline is a sequence of separate transforms, each one idea
+    names = [type(t).__name__ for t in course.LECTURE_TRANSFORMS]
+    assert len(names) == len(set(names)) >= 5
+    assert all(isinstance(t, course.CellTransform) for t in course.LECTURE_TRANSFORMS)
