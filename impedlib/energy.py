@@ -198,6 +198,20 @@ def pd_gravity_lyapunov(model, q, qd, Kp, target, t=None):
 def interaction_power(model, q, qd, f_int):
     r"""Power the environment delivers to the robot, :math:`\dot x^T f_{int} = \dot q^T J^T f_{int}` (W).
 
+    Parameters
+    ----------
+    model : PlanarArm or PointMass
+        The plant (its Jacobian J(q)).
+    q, qd : array_like, shape (..., n)
+        Joint angles (rad) and rates (rad/s), or position (m) and velocity (m/s) of a point mass.
+    f_int : array_like, shape (..., task_dim)
+        Force of the environment on the robot (N).
+
+    Returns
+    -------
+    float or numpy.ndarray, shape (...)
+        The power (W); positive when the environment pushes energy into the robot.
+
     Examples
     --------
     >>> from impedlib.dynamics import PointMass
@@ -217,6 +231,22 @@ def pd_gravity_lyapunov_rate(model, q, qd, Kd, f_int=None):
 
     ``model`` is the plant (its friction B and Jacobian); ``f_int`` the force of the environment on the
     robot (shape (..., task_dim); None for free space).
+
+    Parameters
+    ----------
+    model : PlanarArm or PointMass
+        The plant.
+    q, qd : array_like, shape (..., n)
+        Joint angles (rad) and rates (rad/s).
+    Kd : float, array_like (n,) or (n, n)
+        The controller's damping gain (N m s/rad).
+    f_int : array_like, shape (..., task_dim), optional
+        Force of the environment on the robot (N); None for free space.
+
+    Returns
+    -------
+    float or numpy.ndarray, shape (...)
+        dV_CL/dt (W).
 
     Examples
     --------
@@ -269,6 +299,24 @@ def cartesian_impedance_storage(model, q, qd, stiffness, reference, t=None):
     :math:`\tfrac12\dot{\tilde x}^T\Lambda(q)\dot{\tilde x} + \tfrac12\tilde x^T K\tilde x` (J).
 
     Raises :class:`~impedlib.errors.SingularConfigurationError` where :math:`\Lambda` does not exist.
+
+    Parameters
+    ----------
+    model : PlanarArm
+        The plant (its Lambda(q), x(q), J(q)).
+    q, qd : array_like, shape (..., n)
+        Joint angles (rad) and rates (rad/s).
+    stiffness : float, array_like (2,) or (2, 2)
+        K (N/m).
+    reference : array_like or reference
+        x_d(t) (m); a moving reference needs the times ``t`` (one per sample).
+    t : float or array_like (N,), optional
+        Sample times (s).
+
+    Returns
+    -------
+    float or numpy.ndarray, shape (...)
+        The storage (J).
 
     Examples
     --------
@@ -335,10 +383,26 @@ def lyapunov_function(controller, plant=None) -> Callable:
     inertia, which is what the energy argument needs (for PointMassImpedance: the plant's mass, not the
     controller's model ``mass``; with a model error the controller's storage is not the closed loop's).
 
+    Parameters
+    ----------
+    controller : PDGravity, JointImpedance, CartesianImpedance or PointMassImpedance
+        The controller whose storage function is wanted (its gains and reference are used).
+    plant : PlanarArm or PointMass, optional
+        The true plant to evaluate with (default: ``traj.plant`` of each trajectory).
+
+    Returns
+    -------
+    callable
+        ``V(traj) -> numpy.ndarray`` of shape (N,), in J.
+
     Raises
     ------
     ParameterError
         For a controller with no storage function here (inertia shaping, computed torque, PD...).
+
+    See Also
+    --------
+    lyapunov_check : checks that the values never rise.
 
     Examples
     --------
@@ -374,9 +438,9 @@ def lyapunov_function(controller, plant=None) -> Callable:
 
 @dataclass
 class LyapunovCheck:
-    """Result of :func:`lyapunov_check`.
+    """Result of :func:`lyapunov_check` (its fields are also the constructor's parameters).
 
-    Attributes
+    Parameters
     ----------
     nonincreasing : bool
         True when V never rose by more than ``allowed`` above its running minimum.
@@ -430,6 +494,10 @@ def lyapunov_check(V, traj=None, *, t=None, tol: float = 1e-8, rtol: float = 1e-
         Truthy when V is non-increasing within tolerance; carries the largest increase and its time.
 
     The increase is measured from the running minimum, so a slow creep made of many small steps is caught.
+
+    See Also
+    --------
+    lyapunov_function : the storage function that matches a controller.
 
     Examples
     --------

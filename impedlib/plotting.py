@@ -154,11 +154,21 @@ def plot_lyapunov(t, V, ax=None, *, label: str = "V", units: str = "J", mark_inc
         Times (s); a Trajectory's ``t`` is used if one is passed.
     V : array_like (N,)
         Values of the candidate function (J for the energy-like functions of the course).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into (a new figure if None).
+    label : str
+        Name of the function, used in the legend and the y label.
+    units : str
+        Units of V for the y label.
     mark_increase : bool
         Mark samples where V grew by more than ``tol * max|V|`` since the previous sample (red crosses;
         one extra line artist, drawn only when there is an increase).
+    tol : float
+        Relative threshold of a marked increase.
     log : bool
         Logarithmic y axis.
+    **line_kw
+        Passed to ``ax.plot``.
 
     Returns
     -------
@@ -201,8 +211,14 @@ def plot_force_penetration(penetration, force, ax=None, *, stiffness: float | No
         Penetration depth d into the environment (m), positive inside.
     force : array_like (N,)
         Magnitude of the contact force along the wall normal (N).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into (a new figure if None).
     stiffness : float, optional
         If given, also draw the static law F = k d (N/m) for comparison (one more line).
+    label : str, optional
+        Legend label of the curve (default "simulated").
+    **line_kw
+        Passed to ``ax.plot``.
 
     Returns
     -------

@@ -95,6 +95,18 @@ class Admittance(Controller):
     def initial_state(self, t0, q0, qd0) -> np.ndarray:
         """Start the commanded motion at the robot: :math:`x_c = x(q_0)`, :math:`\\dot x_c = J\\dot q_0`.
 
+        Parameters
+        ----------
+        t0 : float
+            Initial time (s).
+        q0, qd0 : array_like, shape (n,)
+            Initial joint angles (rad) and rates (rad/s) (position and velocity of a point mass).
+
+        Returns
+        -------
+        numpy.ndarray, shape (2 task_dim,)
+            z0 = (x(q0), J(q0) qd0).
+
         Examples
         --------
         >>> from impedlib.plants import PointMass
@@ -115,6 +127,22 @@ class Admittance(Controller):
     def state_derivative(self, t, q, qd, f_int, z) -> np.ndarray:
         """:math:`\\dot z = (\\dot x_c, \\ddot x_c)` from the admittance equation.
 
+        Parameters
+        ----------
+        t : float
+            Time (s).
+        q, qd : array_like, shape (n,)
+            Joint angles (rad) and rates (rad/s), or position (m) and velocity (m/s) of a point mass.
+        f_int : array_like, shape (task_dim,) or None
+            Measured force of the environment on the robot (N).
+        z : array_like, shape (2 task_dim,)
+            The controller's state (x_c, xd_c) (m, m/s).
+
+        Returns
+        -------
+        numpy.ndarray, shape (2 task_dim,)
+            dz/dt (m/s, m/s^2).
+
         Examples
         --------
         >>> from impedlib.plants import PointMass
@@ -128,6 +156,22 @@ class Admittance(Controller):
 
     def output(self, t, q, qd, f_int, z) -> np.ndarray:
         """Joint torques of the inner loop tracking :math:`x_c`.
+
+        Parameters
+        ----------
+        t : float
+            Time (s).
+        q, qd : array_like, shape (n,)
+            Joint angles (rad) and rates (rad/s), or position (m) and velocity (m/s) of a point mass.
+        f_int : array_like, shape (task_dim,) or None
+            Measured force of the environment on the robot (N).
+        z : array_like, shape (2 task_dim,)
+            The controller's state (x_c, xd_c) (m, m/s).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+            tau (N m, or N for a point mass).
 
         Examples
         --------

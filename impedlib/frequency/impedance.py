@@ -65,6 +65,11 @@ def admittance(m: float, b: float, k: float, *, name: str = "Y_msd") -> ct.Trans
     control.TransferFunction
         ``1 / (m s^2 + b s + k)``: displacement (m) out per force (N) in.
 
+    See Also
+    --------
+    impedance : the reciprocal of the position form, F/X = m s^2 + b s + k.
+    velocity_admittance : V/F = s X/F.
+
     Examples
     --------
     >>> Y = admittance(1.0, 0.4, 4.0)
@@ -79,6 +84,23 @@ def velocity_admittance(m: float, b: float, k: float, *, name: str = "Yv_msd") -
     """Velocity admittance V/F = s / (m s^2 + b s + k) of a mass-spring-damper, in m/(N s).
 
     It is the reciprocal of the velocity-form impedance :func:`impedance` (``form="velocity"``).
+
+    Parameters
+    ----------
+    m, b, k : float
+        Mass (kg), viscous damping (N s/m) and stiffness (N/m), all non-negative and not all zero.
+    name : str
+        Name of the returned system.
+
+    Returns
+    -------
+    control.TransferFunction
+        ``s / (m s^2 + b s + k)``: velocity (m/s) out per force (N) in.
+
+    See Also
+    --------
+    admittance : the displacement form X/F.
+    impedance : the reciprocal, F/V.
 
     Examples
     --------
@@ -110,6 +132,10 @@ def impedance(m: float, b: float, k: float, form: str = "velocity", *,
     ParameterError
         Negative or all-zero parameters, or an unknown ``form``.
 
+    See Also
+    --------
+    admittance : the position-form reciprocal X/F = 1 / (m s^2 + b s + k).
+
     Examples
     --------
     >>> Zv = impedance(1.0, 0.4, 4.0)              # velocity form
@@ -132,6 +158,13 @@ def impedance(m: float, b: float, k: float, form: str = "velocity", *,
 def resistor(R: float, *, name: str = "Z_R") -> ct.TransferFunction:
     """Impedance Z(s) = R of a resistor (ohm); R >= 0.
 
+    Parameters
+    ----------
+    R : float
+        The resistance (ohm), >= 0.
+    name : str
+        Name of the returned system.
+
     Examples
     --------
     >>> complex(resistor(50.0)(1j))
@@ -143,6 +176,13 @@ def resistor(R: float, *, name: str = "Z_R") -> ct.TransferFunction:
 def inductor(L: float, *, name: str = "Z_L") -> ct.TransferFunction:
     """Impedance Z(s) = L s of an inductor (L in henry, Z in ohm); L > 0.
 
+    Parameters
+    ----------
+    L : float
+        The inductance (H), > 0.
+    name : str
+        Name of the returned system.
+
     Examples
     --------
     >>> complex(inductor(0.5)(2j))
@@ -153,6 +193,13 @@ def inductor(L: float, *, name: str = "Z_L") -> ct.TransferFunction:
 
 def capacitor(C: float, *, name: str = "Z_C") -> ct.TransferFunction:
     """Impedance Z(s) = 1 / (C s) of a capacitor (C in farad, Z in ohm); C > 0.
+
+    Parameters
+    ----------
+    C : float
+        The capacitance (F), > 0.
+    name : str
+        Name of the returned system.
 
     Examples
     --------
@@ -180,6 +227,10 @@ def series(*Z, name: str = "Z_series") -> ct.TransferFunction:
     name : str
         Name of the result.
 
+    See Also
+    --------
+    parallel : the parallel connection.
+
     Examples
     --------
     >>> Z = series(resistor(2.0), inductor(1.0), capacitor(0.25))    # 2 + s + 4/s
@@ -199,6 +250,17 @@ def parallel(*Z, name: str = "Z_parallel") -> ct.TransferFunction:
 
     With Z_i = N_i/D_i, Z = prod(N_i) / sum_i(D_i prod_{j != i} N_j). A zero impedance (a short) makes
     the whole combination zero.
+
+    Parameters
+    ----------
+    *Z : control.TransferFunction or float
+        SISO impedances (a list or tuple of them is accepted too).
+    name : str
+        Name of the result.
+
+    See Also
+    --------
+    series : the series connection Z_1 + Z_2 + ...
 
     Examples
     --------
@@ -225,6 +287,24 @@ def parallel(*Z, name: str = "Z_parallel") -> ct.TransferFunction:
 def electrical_impedance(R: float | None = None, L: float | None = None, C: float | None = None,
                          topology: str = "series", *, name: str | None = None) -> ct.TransferFunction:
     """Impedance of the R, L, C elements that are given (not None), all in series or all in parallel.
+
+    Parameters
+    ----------
+    R : float, optional
+        Resistance (ohm), >= 0.
+    L : float, optional
+        Inductance (H), > 0.
+    C : float, optional
+        Capacitance (F), > 0.
+    topology : {"series", "parallel"}
+        How the given elements are connected.
+    name : str, optional
+        Name of the result (default ``"Z_series"`` or ``"Z_parallel"``).
+
+    Returns
+    -------
+    control.TransferFunction
+        The impedance (ohm).
 
     Examples
     --------
@@ -256,6 +336,20 @@ def mechanical_to_electrical(m: float, b: float, k: float) -> tuple[float, float
     The series RLC impedance R + L s + 1/(C s) then equals the velocity-form impedance m s + b + k/s.
     ``k = 0`` (no spring) maps to ``C = inf`` (a capacitor that is a short circuit).
 
+    Parameters
+    ----------
+    m, b, k : float
+        Mass (kg), viscous damping (N s/m) and stiffness (N/m), all non-negative and not all zero.
+
+    Returns
+    -------
+    (L, R, C) : tuple of float
+        Inductance (H), resistance (ohm) and capacitance (F) of the analogous series RLC circuit.
+
+    See Also
+    --------
+    electrical_to_mechanical : the inverse map.
+
     Examples
     --------
     >>> mechanical_to_electrical(2.0, 0.5, 8.0)
@@ -267,6 +361,24 @@ def mechanical_to_electrical(m: float, b: float, k: float) -> tuple[float, float
 
 def electrical_to_mechanical(L: float, R: float, C: float) -> tuple[float, float, float]:
     """Inverse force-voltage analogy: (L, R, C) -> (m, b, k) = (L, R, 1/C); ``C = inf`` gives k = 0.
+
+    Parameters
+    ----------
+    L : float
+        Inductance (H), >= 0.
+    R : float
+        Resistance (ohm), >= 0.
+    C : float
+        Capacitance (F), > 0, or ``inf`` (no spring).
+
+    Returns
+    -------
+    (m, b, k) : tuple of float
+        Mass (kg), damping (N s/m), stiffness (N/m).
+
+    See Also
+    --------
+    mechanical_to_electrical : the forward map.
 
     Examples
     --------
@@ -367,6 +479,11 @@ def _mbk_strict(m, b, k) -> tuple[float, float, float]:
 def natural_frequency(m: float, b: float, k: float) -> float:
     """Undamped natural frequency omega_n = sqrt(k/m) in rad/s (m > 0, k > 0; b does not enter).
 
+    Parameters
+    ----------
+    m, b, k : float
+        Mass (kg) > 0, damping (N s/m) >= 0, stiffness (N/m) > 0.
+
     Examples
     --------
     >>> natural_frequency(1.0, 0.4, 4.0)
@@ -378,6 +495,11 @@ def natural_frequency(m: float, b: float, k: float) -> float:
 
 def damping_ratio(m: float, b: float, k: float) -> float:
     """Damping ratio zeta = b / (2 sqrt(k m)) (dimensionless; m > 0, k > 0, b >= 0).
+
+    Parameters
+    ----------
+    m, b, k : float
+        Mass (kg) > 0, damping (N s/m) >= 0, stiffness (N/m) > 0.
 
     Examples
     --------
@@ -432,6 +554,10 @@ def resonance(m, b: float | None = None, k: float | None = None) -> tuple[float,
         Mass (kg), with ``b`` (N s/m) and ``k`` (N/m); or a SISO transfer function whose peak magnitude
         over omega >= 0 is computed exactly (stationary points of |G(j omega)|^2); then b and k must be
         omitted. An improper system or a pole on the imaginary axis gives an infinite peak.
+    b : float, optional
+        Damping (N s/m), >= 0, when ``m`` is a mass.
+    k : float, optional
+        Stiffness (N/m), > 0, when ``m`` is a mass.
 
     Returns
     -------

@@ -48,7 +48,9 @@ def _factors(roots) -> str:
 class PositiveRealResult:
     """Verdict of :func:`is_positive_real`; truthy exactly when Z is positive real.
 
-    Attributes
+    Its fields are also the constructor's parameters.
+
+    Parameters
     ----------
     positive_real : bool
         The verdict.
@@ -114,6 +116,10 @@ def is_positive_real(Z, omega=None, tol: float = 1e-9) -> PositiveRealResult:
         Z grows faster than s (improper by two or more). That is what a position-form impedance
         F/X = m s^2 + b s + k looks like; its phase reaches 180 degrees and a positive-real test on it is
         meaningless: use the velocity form F/V = m s + b + k/s (docs/conventions.md).
+
+    See Also
+    --------
+    coupled_stability : what a (non-)positive-real port means once it touches an environment.
 
     Examples
     --------
@@ -249,7 +255,9 @@ def is_positive_real(Z, omega=None, tol: float = 1e-9) -> PositiveRealResult:
 class CoupledStabilityResult:
     """Verdict of :func:`coupled_stability`; truthy exactly when the coupled system is stable.
 
-    Attributes
+    Its fields are also the constructor's parameters.
+
+    Parameters
     ----------
     stable : bool
         All closed-loop poles have real part < -margin.
@@ -335,6 +343,10 @@ def coupled_stability(Z_robot, environment, margin: float = 0.0) -> CoupledStabi
     -------
     CoupledStabilityResult
         Truthy when stable; ``.poles`` are the closed-loop poles.
+
+    See Also
+    --------
+    is_positive_real : the port test that guarantees stability with every passive environment.
 
     Examples
     --------

@@ -103,6 +103,28 @@ def controller_port_impedance(kind: str, m: float, stiffness: float, damping: fl
     * ``kind="impedance"``: the impedance law with target inertia M_d (``inertia``; None keeps m) gives
       ``Z = M_d s + B + K/s`` (inertia shaping; needs the measured force when M_d != m).
 
+    Parameters
+    ----------
+    kind : {"pd", "impedance"}
+        The control law.
+    m : float
+        Mass of the robot (kg), > 0.
+    stiffness, damping : float
+        Kp or K (N/m) and Kd or B (N s/m), >= 0.
+    inertia : float, optional
+        Target inertia M_d (kg), > 0, for ``kind="impedance"`` only; None keeps m.
+    name : str, optional
+        Name of the result (default ``"Z_pd"`` or ``"Z_impedance"``).
+
+    Returns
+    -------
+    control.TransferFunction
+        ``Z(s) = F/V`` (N s/m).
+
+    See Also
+    --------
+    task_port_impedance : the same comparison for an arm, in task space.
+
     Examples
     --------
     >>> Zpd = controller_port_impedance("pd", 2.0, 1e4, 50.0)
@@ -136,10 +158,31 @@ def task_port_impedance(arm, q, kind: str, stiffness, damping, *, inertia=None,
 
     Uses ``arm.mass_matrix(q)``, ``arm.jacobian(q)`` and ``arm.task_inertia(q)`` (a PlanarArm).
 
+    Parameters
+    ----------
+    arm : PlanarArm
+        The arm (needs ``jacobian``, ``mass_matrix``, ``task_inertia``, ``singular_tol``, ``reach``).
+    q : array_like, shape (n,)
+        The rest configuration (rad).
+    kind : {"pd", "impedance"}
+        Joint PD or Cartesian impedance.
+    stiffness, damping : float or array_like
+        Joint gains Kp (N m/rad), Kd (N m s/rad), n x n, for ``"pd"``; task gains K (N/m), D (N s/m),
+        2 x 2, for ``"impedance"`` (scalar, vector or matrix, see :func:`impedlib._validation.as_gain`).
+    inertia : float or array_like, optional
+        Target task inertia Lambda_d (kg), ``"impedance"`` only; None uses Lambda(q).
+    name : str, optional
+        Name of the result (default ``"Z_task_pd"`` or ``"Z_task_impedance"``).
+
     Returns
     -------
     control.TransferFunction
         2x2 MIMO transfer function (N s/m).
+
+    Raises
+    ------
+    SingularConfigurationError
+        J is (nearly) singular at q (``kind="pd"``, or the task inertia of ``kind="impedance"``).
 
     Examples
     --------

@@ -47,6 +47,10 @@ def virtual_wall_is_passive(K: float, B: float, T: float, b: float) -> bool:
     b : float
         Physical damping of the device (N s/m), >= 0.
 
+    See Also
+    --------
+    virtual_wall_max_stiffness : the largest K that satisfies the condition.
+
     Examples
     --------
     >>> virtual_wall_is_passive(K=2000.0, B=1.0, T=1e-3, b=2.5)      # 2.5 > 1 + 1
@@ -65,6 +69,24 @@ def virtual_wall_max_stiffness(B: float, T: float, b: float) -> float:
     """Largest passive wall stiffness K_max = 2 (b - |B|) / T (N/m); 0 when b <= |B| (none is passive).
 
     The bound itself is not included (the condition is strict).
+
+    Parameters
+    ----------
+    B : float
+        Wall damping (N s/m), any sign.
+    T : float
+        Sample period (s), > 0.
+    b : float
+        Physical damping of the device (N s/m), >= 0.
+
+    Returns
+    -------
+    float
+        K_max (N/m).
+
+    See Also
+    --------
+    virtual_wall_is_passive : the condition b > K T / 2 + |B| itself.
 
     Examples
     --------
@@ -91,6 +113,24 @@ def virtual_wall_energy(K: float, B: float, T: float, b: float, x) -> float:
     Colgate-Schenkel bound: an alternating sequence x = (0, a, -a, a, ...) extracts energy when
     b < K T / 2 + B, a slow ramp in and back out when b < K T / 2 - B.
 
+    Parameters
+    ----------
+    K : float
+        Wall stiffness (N/m), >= 0.
+    B : float
+        Wall damping (N s/m), any sign.
+    T : float
+        Sample period (s), > 0.
+    b : float
+        Physical damping of the device (N s/m), >= 0.
+    x : array_like, shape (N,)
+        Sample positions (m), at least two.
+
+    Returns
+    -------
+    float
+        The net energy put in (J); negative means the wall gave energy out.
+
     Examples
     --------
     >>> x = 1e-3 * (-1.0) ** np.arange(200); x[0] = 0.0
@@ -114,9 +154,9 @@ def virtual_wall_energy(K: float, B: float, T: float, b: float, x) -> float:
 
 @dataclass(frozen=True)
 class VirtualWallSimulation:
-    """Result of :func:`simulate_virtual_wall`.
+    """Result of :func:`simulate_virtual_wall` (its fields are also the constructor's parameters).
 
-    Attributes
+    Parameters
     ----------
     t : numpy.ndarray
         Sample times k T (s), shape (n_steps + 1,).
@@ -152,6 +192,28 @@ def simulate_virtual_wall(m: float, b: float, K: float, B: float, T: float, x0: 
     This is the device alone (no operator). Passivity (b > K T / 2 + |B|, :func:`virtual_wall_is_passive`)
     guarantees stability with any passive operator as well; the device alone can stay stable past that
     bound (for B > 0 in particular), which is the difference between stability and passivity.
+
+    Parameters
+    ----------
+    m : float
+        Device mass (kg), > 0.
+    b : float
+        Physical damping of the device (N s/m), >= 0.
+    K : float
+        Wall stiffness (N/m), >= 0.
+    B : float
+        Wall damping (N s/m), any sign.
+    T : float
+        Sample period (s), > 0.
+    x0, v0 : float
+        Initial position (m) and velocity (m/s).
+    n_steps : int
+        Number of sample periods to simulate.
+
+    Returns
+    -------
+    VirtualWallSimulation
+        Samples, forces and the spectral radius of the one-step map; truthy when it decays.
 
     Examples
     --------
