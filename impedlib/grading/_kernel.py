@@ -138,6 +138,29 @@ def _manager_class():
     return SandboxedKernelManager
 
 
+def _new_manager(**kw):
+    """A kernel manager with its kernel spec given here (none is looked up on disk)."""
+    from jupyter_client.kernelspec import KernelSpec  # noqa: PLC0415 - optional dependency, see above
+
+    km = _manager_class()(kernel_name="python3", **kw)
+    km._kernel_spec = KernelSpec(argv=kernel_command("{connection_file}"), display_name="impedlib grading",
+                                 language="python", interrupt_mode="message", env={}, metadata={})
+    return km
+
+
+def warm_up() -> None:
+    """Import, now, every module starting and driving a kernel needs (see :class:`.sandbox.ImportGuard`)."""
+    import zmq  # noqa: PLC0415, F401 - optional dependency, see above
+    from jupyter_client.provisioning import KernelProvisionerFactory  # noqa: PLC0415
+
+    km = _new_manager(transport="ipc", ip="/nonexistent/ipc")
+    KernelProvisionerFactory.instance().create_provisioner_instance("warm-up", km.kernel_spec, parent=km)
+    kc = km.client()
+    for name in ("shell", "iopub", "stdin", "hb", "control"):
+        getattr(kc, f"{name}_channel", None)
+    km.context.destroy(linger=0)
+
+
 @dataclass
 class CellOutcome:
     """What running one cell produced.
@@ -270,7 +293,7 @@ class Kernel:
                                        rundir=rundir, uid=uid, cgroup=cgroup, rlimits=rlimits,
                                        extra_roots=roots)
 
-        km = _manager_class()(kernel_name="python3", transport="ipc", ip=os.path.join(self.rundir, "ipc"))
+        km = _new_manager(transport="ipc", ip=os.path.join(self.rundir, "ipc"))
         km.connection_file = os.path.join(self.rundir, "kernel.json")
         km.impedlib_argv = argv
         km.context.setsockopt(zmq.MAXMSGSIZE, MAX_MESSAGE_BYTES)

@@ -32,6 +32,7 @@ import argparse
 import dataclasses
 import hashlib
 import os
+import pkgutil
 import resource
 import shutil
 import stat
@@ -45,6 +46,7 @@ from pathlib import Path
 from ..errors import ImpedlibError, ParameterError
 from . import _plan, sandbox
 from ._grade import GradeConfig, _base_report, grade_submission
+from ._kernel import warm_up as kernel_warm_up
 from ._reports import gradescope_results, summary_table, write_csv, write_json
 
 __all__ = ["grade", "find_submissions", "read_submission", "SubmissionRefusedError", "default_lectures",
@@ -68,6 +70,19 @@ WARM_UP = (
 
 #: address-space limit of the grading process (``impedlib grade``), MiB
 GRADER_MEMORY_MB = 8192
+
+
+def _library_modules() -> tuple[str, ...]:
+    """Every module of impedlib a reference or an extractor may use (all but the course tooling)."""
+    import impedlib
+
+    out = []
+    for info in pkgutil.walk_packages(impedlib.__path__, "impedlib."):
+        name = info.name
+        if name.startswith(("impedlib.course", "impedlib.__main__")) or ".lessons." in name:
+            continue
+        out.append(name)
+    return tuple(out)
 
 
 class SubmissionRefusedError(ImpedlibError, OSError):
@@ -436,7 +451,8 @@ def grade(submissions: Iterable[str | os.PathLike], *, lesson: str | None = None
         finally:
             shutil.rmtree(private, ignore_errors=True)
 
-    sandbox.warm_up(WARM_UP)
+    sandbox.warm_up(WARM_UP + _library_modules())
+    kernel_warm_up()
     old = sandbox.set_active_policy(policy)
     try:
         with sandbox.ImportGuard():

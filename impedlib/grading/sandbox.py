@@ -192,6 +192,9 @@ def _launch(spec: dict, timeout: float = 20.0) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=timeout, close_fds=False)
 
 
+_PROBE_ERRORS: dict[str, str] = {}
+
+
 @functools.cache
 def namespaces_work() -> bool:
     """True when bwrap can build the kernel's sandbox here (run once, as nobody; cached).
@@ -201,13 +204,18 @@ def namespaces_work() -> bool:
     if os.environ.get(NO_NAMESPACES_ENV) == "1" or bwrap_path() is None or os.name != "posix":
         return False
     with tempfile.TemporaryDirectory(prefix="impedlib-probe-") as d:
+        if os.geteuid() == 0:
+            os.chown(d, NOBODY, NOBODY)
         argv = kernel_argv([sys.executable, "-c", "import os; assert os.getuid() != 0"],
                            policy=Policy("bwrap", use_cgroups=False), workdir=d, rundir=d, uid=None,
                            cgroup=None, rlimits=[])
         try:
-            return subprocess.run(argv, capture_output=True, timeout=30).returncode == 0
-        except (OSError, subprocess.SubprocessError):
+            proc = subprocess.run(argv, capture_output=True, text=True, timeout=30)
+        except (OSError, subprocess.SubprocessError) as exc:
+            _PROBE_ERRORS["bwrap"] = str(exc)
             return False
+        _PROBE_ERRORS["bwrap"] = proc.stderr.strip()[-500:]
+        return proc.returncode == 0
 
 
 @functools.cache
@@ -245,9 +253,10 @@ def choose_mode(requested: str = "bwrap") -> str:
         elif namespaces_work():
             return "bwrap"
         elif requested == "bwrap":
-            raise SandboxError("bubblewrap cannot create namespaces here (a container that forbids them?); "
-                               "use --sandbox user (as root: each kernel runs as an unprivileged user) or "
-                               "--no-sandbox")
+            why = _PROBE_ERRORS.get("bwrap") or "namespaces forbidden"
+            raise SandboxError(f"bubblewrap cannot build the kernel's sandbox here ({why}); on a platform that "
+                               "forbids namespaces use --sandbox user (as root: each kernel runs as an "
+                               "unprivileged user), or --no-sandbox")
     if user_mode_works():
         return "user"
     raise SandboxError("no sandbox is available: namespaces are forbidden and the unprivileged-user fallback "
