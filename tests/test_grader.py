@@ -457,13 +457,13 @@ def test_kernel_environment_drops_secrets_and_pins_threads():
     from impedlib.grading._kernel import kernel_command, kernel_environment
 
     env = kernel_environment({"EXTRA": "1"}, base={"PATH": "/bin", "GITHUB_TOKEN": "t", "MY_API_KEY": "k",
-                                                   "DB_PASSWORD": "p", "HOME": "/root"})
-    assert {"PATH", "HOME", "EXTRA"} <= set(env)
-    assert not {"GITHUB_TOKEN", "MY_API_KEY", "DB_PASSWORD"} & set(env)
+                                                   "DB_PASSWORD": "p", "HOME": "/root", "SSH_AUTH_SOCK": "/s"})
+    assert {"PATH", "EXTRA"} <= set(env)
+    # a short list is passed, never a secret; HOME is the kernel's own folder (set when it starts)
+    assert not {"GITHUB_TOKEN", "MY_API_KEY", "DB_PASSWORD", "HOME", "SSH_AUTH_SOCK"} & set(env)
     assert env["OMP_NUM_THREADS"] == "1" and env["MPLBACKEND"] == "Agg"
-    cmd = kernel_command("/tmp/c.json", memory_limit=123, file_size_limit=456, python="/usr/bin/python3")
-    assert cmd[:2] == ["/usr/bin/python3", "-c"] and cmd[3:5] == ["123", "456"]
-    assert cmd[5:10] == ["/usr/bin/python3", "-m", "ipykernel_launcher", "-f", "/tmp/c.json"]
+    cmd = kernel_command("/tmp/c.json", python="/usr/bin/python3")
+    assert cmd[:5] == ["/usr/bin/python3", "-m", "ipykernel_launcher", "-f", "/tmp/c.json"]
     assert "--HistoryManager.hist_file=:memory:" in cmd
 
 
