@@ -32,6 +32,12 @@ def _arms():
     return arm2a, arm2b, arm3
 
 
+def _arm4():
+    from ...dynamics import PlanarArm
+
+    return PlanarArm.uniform_rods(4, mass=0.6, length=0.3)
+
+
 def _configs():
     return [np.array([0.4, 1.2]), np.array([-0.7, 2.0]), np.array([0.3, 0.6, -0.9])]
 
@@ -44,7 +50,7 @@ def _stiffness_torque(arm, q, qd, x_d, K, D):
     return arm.gravity(q) + J.T @ F
 
 
-def _ex1_cases(rng) -> list[Case]:
+def _ex1_cases_fixed() -> list[Case]:
     arm2a, arm2b, arm3 = _arms()
     qa, qb, q3 = _configs()
     K1 = np.array([[400.0, 100.0], [100.0, 200.0]])
@@ -54,6 +60,8 @@ def _ex1_cases(rng) -> list[Case]:
         ("2 links (2 kg, 0.8 kg)", arm2b, qb, np.array([-0.4, 0.9]), None, np.diag([800.0, 300.0]),
          np.diag([40.0, 25.0])),
         ("3 uniform rods (0.8 kg, 0.4 m)", arm3, q3, np.array([0.2, -0.5, 0.8]), None, K1, D1),
+        ("4 uniform rods (0.6 kg, 0.3 m)", _arm4(), np.array([0.2, 0.7, -0.5, 0.9]),
+         np.array([-0.4, 0.3, 0.6, -0.2]), None, np.diag([500.0, 150.0]), D1),
     ]
     cases = []
     for i, (label, arm, q, qd, x_d, K, D) in enumerate(specs):
@@ -62,15 +70,22 @@ def _ex1_cases(rng) -> list[Case]:
         cases.append(Case(name=f"fixed #{i + 1}: {label}, q = {np.round(q, 3).tolist()} rad",
                           args=(arm, q, qd, x_d, K, D),
                           description=f"n = {arm.n}, target {np.round(x_d, 3).tolist()} m, moving joints"))
-    for i in range(2):
-        arm = arm2b if i == 0 else arm3
+    return cases
+
+
+def _ex1_cases_random(rng, n: int = 3) -> list[Case]:
+    _, arm2b, arm3 = _arms()
+    arms = [arm2b, arm3, _arm4()]
+    cases = []
+    for i in range(n):
+        arm = arms[i % len(arms)]
         q = rng.uniform(-1.5, 1.5, arm.n)
         q[1] = rng.choice([-1.0, 1.0]) * rng.uniform(0.4, 2.4)
         qd = rng.uniform(-1.0, 1.0, arm.n)
         x_d = arm.end_effector(q) + rng.uniform(-0.1, 0.1, 2)
         cases.append(Case(name=f"random #{i + 1}: n = {arm.n}, q = {np.round(q, 3).tolist()} rad",
                           args=(arm, q, qd, x_d, _spd(rng, 100.0, 1000.0), _spd(rng, 5.0, 50.0)),
-                          description="seeded random configuration, velocity, target and gains"))
+                          description="drawn at grading time: configuration, velocity, target and gains"))
     return cases
 
 
@@ -129,8 +144,10 @@ EX1 = Exercise(
     points=3,
     answer_name="cartesian_stiffness_torque",
     kind="function",
-    cases=_ex1_cases,
+    cases=_ex1_cases_fixed(),
+    random_cases=_ex1_cases_random,
     reference=_stiffness_torque,
+    shortcuts=("CartesianImpedance",),
     validate=_validate_torque,
     compare=Compare(rtol=1e-6, atol=1e-9, units="N m"),
     mistakes=[
@@ -175,158 +192,234 @@ EX1 = Exercise(
 
 
 # --------------------------------------------------------------------------------------------- 09.1
-def _task_inertia(M, J):
-    return np.linalg.inv(J @ np.linalg.solve(M, J.T))
+def _effective_mass(M, J, u):
+    # Khatib (1995): pushed with f u, the free hand accelerates by Lambda^-1 u f; the mass along u is
+    # f / (u . acceleration) = 1 / (u^T J M^-1 J^T u), u a unit vector
+    u = np.asarray(u, dtype=float)
+    u = u / np.linalg.norm(u)
+    return float(1.0 / (u @ J @ np.linalg.solve(M, J.T) @ u))
 
 
-def _mj_cases(rng) -> list[Case]:
+def _mass_cases_fixed() -> list[Case]:
     arm2a, arm2b, arm3 = _arms()
+    arm4 = _arm4()
     qa, qb, q3 = _configs()
+    q4 = np.array([0.2, 0.7, -0.5, 0.9])
+    specs = [("2 uniform rods", arm2a, qa, np.array([1.0, 0.0]), "a unit vector along x"),
+             ("2 links (2 kg, 0.8 kg)", arm2b, qb, np.array([1.2, 1.6]), "a direction of length 2"),
+             ("3 uniform rods", arm3, q3, [1.0, 1.0], "a redundant arm; u a list, not of unit length"),
+             ("4 uniform rods", arm4, q4, np.array([-0.3, 0.9]), "a redundant arm with 4 joints")]
     cases = []
-    for i, (label, arm, q) in enumerate([("2 uniform rods", arm2a, qa), ("2 links (2 kg, 0.8 kg)", arm2b, qb),
-                                         ("3 uniform rods", arm3, q3)]):
-        cases.append(Case(name=f"fixed #{i + 1}: {label} at q = {np.round(q, 3).tolist()} rad",
-                          args=(arm.mass_matrix(q), arm.jacobian(q)),
-                          description=f"M ({arm.n} x {arm.n}) and J (2 x {arm.n}) of a real arm"))
-    for i, arm in enumerate((arm2b, arm3)):
-        q = rng.uniform(-1.5, 1.5, arm.n)
-        q[1] = rng.choice([-1.0, 1.0]) * rng.uniform(0.4, 2.4)
-        cases.append(Case(name=f"random #{i + 1}: n = {arm.n}, q = {np.round(q, 3).tolist()} rad",
-                          args=(arm.mass_matrix(q), arm.jacobian(q)),
-                          description="seeded random configuration"))
+    for i, (label, arm, q, u, d) in enumerate(specs):
+        cases.append(Case(name=f"fixed #{i + 1}: {label} at q = {np.round(q, 3).tolist()} rad, "
+                               f"u = {np.round(np.asarray(u), 3).tolist()}",
+                          args=(arm.mass_matrix(q), arm.jacobian(q), u),
+                          description=f"M ({arm.n} x {arm.n}) and J (2 x {arm.n}) of a real arm; {d}"))
     return cases
 
 
-def _validate_2x2(got, case) -> str | None:
-    arr = np.asarray(got)
-    if arr.shape != (2, 2):
-        return f"return a (2, 2) matrix; got shape {arr.shape}"
-    return None
+def _mass_cases_random(rng, n: int = 3) -> list[Case]:
+    _, arm2b, arm3 = _arms()
+    arms = [arm2b, arm3, _arm4()]
+    cases = []
+    for i in range(n):
+        arm = arms[i % len(arms)]
+        q = rng.uniform(-1.5, 1.5, arm.n)
+        q[1] = rng.choice([-1.0, 1.0]) * rng.uniform(0.4, 2.4)
+        u = rng.normal(size=2) * rng.uniform(0.2, 3.0)
+        cases.append(Case(name=f"random #{i + 1}: n = {arm.n}, q = {np.round(q, 3).tolist()} rad, "
+                               f"u = {np.round(u, 3).tolist()}",
+                          args=(arm.mass_matrix(q), arm.jacobian(q), u), description="drawn at grading time"))
+    return cases
 
 
-def _w_no_outer_inverse(M, J):
-    return J @ np.linalg.solve(M, J.T)
+def _unit(u):
+    u = np.asarray(u, dtype=float)
+    return u / np.linalg.norm(u)
 
 
-def _w_transposed(M, J):
-    return np.linalg.inv(J.T @ np.linalg.solve(M, J))
+def _w_guided(M, J, u):
+    u = _unit(u)
+    return float(u @ np.linalg.inv(J @ np.linalg.solve(M, J.T)) @ u)
 
 
-def _w_M_not_Minv(M, J):
-    return np.linalg.inv(J @ M @ J.T)
+def _w_not_normalised(M, J, u):
+    u = np.asarray(u, dtype=float)
+    return float(1.0 / (u @ J @ np.linalg.solve(M, J.T) @ u))
 
 
-def _w_pinv(M, J):
-    Jp = np.linalg.pinv(J)
-    return Jp.T @ M @ Jp
+def _w_mobility(M, J, u):
+    u = _unit(u)
+    return float(u @ J @ np.linalg.solve(M, J.T) @ u)
+
+
+def _w_M_not_Minv(M, J, u):
+    u = _unit(u)
+    return float(1.0 / (u @ J @ M @ J.T @ u))
+
+
+def _w_transposed(M, J, u):
+    u = _unit(u)
+    return float(1.0 / (u @ J.T @ np.linalg.solve(M, J) @ u))
 
 
 EX2 = Exercise(
     id="09.1",
-    title="Task-space inertia Lambda = (J M^-1 J^T)^-1",
+    title="The mass the hand shows along a direction",
     points=2,
-    answer_name="task_space_inertia",
+    answer_name="effective_mass",
     kind="function",
-    cases=_mj_cases,
-    reference=_task_inertia,
-    validate=_validate_2x2,
+    cases=_mass_cases_fixed(),
+    random_cases=_mass_cases_random,
+    reference=_effective_mass,
+    validate=lambda got, case: None if np.size(got) == 1 else
+    f"return one number (kg), the effective mass; got an array of shape {np.shape(got)}",
     compare=Compare(rtol=1e-6, atol=1e-9, units="kg"),
+    shortcuts=("task_inertia",),
     mistakes=[
-        Mistake(name="forgetting the inverse",
-                hint="J M^-1 J^T is the task-space MOBILITY (inverse inertia, 1/kg); Lambda is its inverse.",
-                wrong=_w_no_outer_inverse),
-        Mistake(name="J^T M^-1 J instead of J M^-1 J^T",
-                hint="The product must be 2 x 2 for a 2-D task: J (2 x n) M^-1 (n x n) J^T (n x 2). You "
-                     "transposed the Jacobians.",
-                wrong=_w_transposed),
-        Mistake(name="M instead of M^-1 inside",
-                hint="Lambda = (J M^-1 J^T)^-1: the mass matrix is inverted inside the product, and the "
-                     "product inverted again. (J M J^T)^-1 is not the same.",
+        Mistake(name="u^T Lambda u (hand guided along u)",
+                hint="u^T Lambda u is the force per unit acceleration when the hand is GUIDED along u. The "
+                     "free hand also accelerates sideways when pushed along u (Lambda is not diagonal). "
+                     "Compute the acceleration that the push f u produces, then its component along u.",
+                wrong=_w_guided),
+        Mistake(name="direction not normalised",
+                hint="u gives only a direction: its length must not change the answer. Make it a unit "
+                     "vector first.",
+                wrong=_w_not_normalised),
+        Mistake(name="mobility instead of mass",
+                hint="Check the units: J M^-1 J^T is a mobility (acceleration per force, 1/kg). The "
+                     "effective mass is force per acceleration.",
+                wrong=_w_mobility),
+        Mistake(name="M instead of M^-1",
+                hint="A joint torque tau produces the joint acceleration M^-1 tau (at rest). Follow the push "
+                     "through the chain force -> torques -> joint accelerations -> tip acceleration.",
                 wrong=_w_M_not_Minv),
-        Mistake(name="pseudo-inverse congruence for a redundant arm",
-                hint="J^-T M J^-1 equals (J M^-1 J^T)^-1 only for a square, invertible J. For a redundant "
-                     "arm (n > 2) use the definition (J M^-1 J^T)^-1; the pseudo-inverse gives another "
-                     "matrix.",
-                wrong=_w_pinv),
+        Mistake(name="transposed Jacobians",
+                hint="Forces map to torques with J^T (2 -> n) and joint accelerations to the tip with J "
+                     "(n -> 2): the product in task space is J (...) J^T, 2 x 2, whatever n is.",
+                wrong=_w_transposed),
     ],
-    hint="Follow the definition of section 3 factor by factor and check the shapes: the task-space "
-         "inertia of a 2-D task is 2 x 2 whatever n is. Only the definition works for a redundant arm.",
+    hint="Push the free hand, at rest, with the force f u (u a unit vector): find the joint torques, the "
+         "joint accelerations and the tip acceleration it causes (section 3), then divide f by the "
+         "component of that acceleration along u.",
 )
 
 
 # --------------------------------------------------------------------------------------------- 09.3
-def _joint_stiffness(J, K):
-    return J.T @ K @ J
+def _dJ_T_F(arm, q, F):
+    """The matrix whose column k is (dJ/dq_k)^T F (N m/rad), with dJ/dq_k = jacobian_dot(q, e_k)."""
+    n = arm.n
+    return np.column_stack([arm.jacobian_dot(q, np.eye(n)[k]).T @ F for k in range(n)])
 
 
-def _js_cases(rng) -> list[Case]:
+def _joint_stiffness(arm, q, K, x_d):
+    # -d tau/dq of tau = J^T F, F = -K (x - x_d): J^T K J - (dJ^T/dq) F (Chen & Kao 2000)
+    J = arm.jacobian(q)
+    F = -K @ (arm.end_effector(q) - x_d)
+    return J.T @ K @ J - _dJ_T_F(arm, q, F)
+
+
+def _js_cases_fixed() -> list[Case]:
     arm2a, arm2b, arm3 = _arms()
+    arm4 = _arm4()
     qa, qb, q3 = _configs()
+    q_wall = np.array([-0.476, 1.302])               # lesson 09's arm pressing on its wall
     K1 = np.array([[400.0, 100.0], [100.0, 200.0]])
-    cases = [
-        Case(name=f"fixed #1: 2 uniform rods at q = {qa.tolist()} rad, full K", args=(arm2a.jacobian(qa), K1),
-             description="square, non-symmetric J"),
-        Case(name=f"fixed #2: 2 links at q = {qb.tolist()} rad, diagonal K",
-             args=(arm2b.jacobian(qb), np.diag([1000.0, 250.0])), description="square, non-symmetric J"),
-        Case(name=f"fixed #3: 3 uniform rods at q = {q3.tolist()} rad", args=(arm3.jacobian(q3), K1),
-             description="J is 2 x 3: the joint stiffness is 3 x 3"),
+    Kw = np.diag([300.0, 300.0])
+    specs = [
+        ("2 uniform rods, unloaded spring", arm2a, qa, K1, np.zeros(2), "x_d = x: no preload"),
+        ("2 uniform rods at the lesson's wall, 6 N", arm2a, q_wall, Kw, np.array([0.02, 0.0]),
+         "the spring pushes with 6 N along +x"),
+        ("2 uniform rods at the lesson's wall, 30 N", arm2a, q_wall, Kw, np.array([0.1, 0.0]),
+         "the spring pushes with 30 N along +x"),
+        ("2 links (2 kg, 0.8 kg)", arm2b, qb, np.diag([1000.0, 250.0]), np.array([-0.03, 0.05]),
+         "diagonal K, loaded"),
+        ("3 uniform rods", arm3, q3, K1, np.array([0.04, -0.06]), "a redundant arm: the stiffness is 3 x 3"),
+        ("4 uniform rods", arm4, np.array([0.2, 0.7, -0.5, 0.9]), K1, np.array([-0.05, 0.03]),
+         "4 joints: 4 x 4"),
     ]
-    for i, arm in enumerate((arm2b, arm3)):
+    cases = []
+    for i, (label, arm, q, K, dx, d) in enumerate(specs):
+        x_d = arm.end_effector(q) + dx                   # the spring pushes the tip with K dx
+        cases.append(Case(name=f"fixed #{i + 1}: {label}, q = {np.round(q, 3).tolist()} rad",
+                          args=(arm, q, K, x_d), description=d))
+    return cases
+
+
+def _js_cases_random(rng, n: int = 3) -> list[Case]:
+    _, arm2b, arm3 = _arms()
+    arms = [arm2b, arm3, _arm4()]
+    cases = []
+    for i in range(n):
+        arm = arms[i % len(arms)]
         q = rng.uniform(-1.5, 1.5, arm.n)
+        q[1] = rng.choice([-1.0, 1.0]) * rng.uniform(0.4, 2.4)
+        x_d = arm.end_effector(q) + rng.uniform(-0.1, 0.1, 2)
         cases.append(Case(name=f"random #{i + 1}: n = {arm.n}, q = {np.round(q, 3).tolist()} rad",
-                          args=(arm.jacobian(q), _spd(rng, 100.0, 2000.0)),
-                          description="seeded random configuration and stiffness"))
+                          args=(arm, q, _spd(rng, 100.0, 2000.0), x_d),
+                          description="drawn at grading time: configuration, stiffness and a loaded spring"))
     return cases
 
 
 def _validate_joint_square(got, case) -> str | None:
-    n = case.args[0].shape[1]
+    n = case.args[0].n
     arr = np.asarray(got)
     if arr.shape != (n, n):
         return f"return the ({n}, {n}) joint stiffness (N m/rad); got shape {arr.shape}"
     return None
 
 
-def _w_JKJT(J, K):
+def _w_unloaded(arm, q, K, x_d):
+    J = arm.jacobian(q)
+    return J.T @ K @ J
+
+
+def _w_preload_sign(arm, q, K, x_d):
+    J = arm.jacobian(q)
+    F = -K @ (arm.end_effector(q) - x_d)
+    return J.T @ K @ J + _dJ_T_F(arm, q, F)
+
+
+def _w_JKJT(arm, q, K, x_d):
+    J = arm.jacobian(q)
     return J @ K @ J.T
-
-
-def _w_K_inverse(J, K):
-    return J.T @ np.linalg.inv(K) @ J
-
-
-def _w_elementwise(J, K):
-    return J.T @ np.diag(np.diag(K)) @ J
 
 
 EX3 = Exercise(
     id="09.3",
-    title="Equivalent joint stiffness of a Cartesian spring",
-    points=1,
+    title="Joint stiffness of a loaded Cartesian spring",
+    points=2,
     answer_name="joint_stiffness",
     kind="function",
-    cases=_js_cases,
+    cases=_js_cases_fixed(),
+    random_cases=_js_cases_random,
     reference=_joint_stiffness,
     validate=_validate_joint_square,
-    compare=Compare(rtol=1e-6, atol=1e-9, units="N m/rad"),
+    compare=Compare(rtol=1e-5, atol=1e-6, units="N m/rad"),
+    shortcuts=("CartesianImpedance",),
     mistakes=[
+        Mistake(name="preload ignored (J^T K J)",
+                hint="J^T K J is the joint stiffness of an UNLOADED spring (x = x_d). Here the spring is "
+                     "stretched and pushes with F, and J itself changes with q: differentiate tau = J^T F "
+                     "with the product rule (section 5).",
+                wrong=_w_unloaded),
+        Mistake(name="sign of the preload term",
+                hint="Your preload term has the wrong sign. K_theta is minus the derivative of the spring "
+                     "torque: take the minus sign through both terms of the product rule, and use the force "
+                     "of the spring ON the tip, -K (x - x_d), which points towards the target.",
+                wrong=_w_preload_sign),
         Mistake(name="sign of the stiffness",
-                hint="A stiffness matrix is positive semidefinite: the spring answers dF = -K dx and the "
-                     "joints feel tau = -K_q dq, so the minus sign belongs to the force law, not to K_q.",
+                hint="A stiffness matrix here is minus the derivative of the torque: the spring answers "
+                     "dtau = -K_theta dq, so the minus sign belongs to the force law, not to K_theta.",
                 predicate=negated()),
         Mistake(name="J K J^T instead of J^T K J",
-                hint="A small joint motion dq moves the tip by dx = J dq; the spring pushes with F = -K dx, "
-                     "which the joints feel as J^T F (section 5). K_q must be n x n.",
+                hint="A small joint motion dq moves the tip by dx = J dq, and forces come back to the "
+                     "joints through J^T (section 5): K_theta is n x n.",
                 wrong=_w_JKJT),
-        Mistake(name="compliance instead of stiffness",
-                hint="Use the stiffness K itself, not its inverse (the compliance, m/N).",
-                wrong=_w_K_inverse),
-        Mistake(name="off-diagonal stiffness dropped",
-                hint="Keep the whole matrix K; its off-diagonal terms couple the x and y directions.",
-                wrong=_w_elementwise),
     ],
-    hint="Follow a small joint motion through the chain of section 5: joint motion -> tip motion -> "
-         "spring force -> joint torque, and check the shape (n, n).",
+    hint="Write the spring torque as a function of q, tau(q) = J(q)^T F(q) with F = -K (x(q) - x_d), and "
+         "differentiate it with respect to each joint angle (product rule; arm.jacobian_dot(q, e_k) is "
+         "dJ/dq_k). Check the shape (n, n).",
 )
 
 EXERCISES = [EX1, EX2, EX3]
