@@ -49,6 +49,11 @@ def _ex1_cases(rng) -> list[Case]:
     fixed = [(1.0, 2.0, 100.0), (0.5, 0.1, 20.0), (3.0, 40.0, 500.0)]
     cases = [Case(name=f"m = {m:g} kg, b = {b:g} N s/m, k = {k:g} N/m", args=(m, b, k),
                   description="fixed parameters") for m, b, k in fixed]
+    return cases + _ex1_random(rng)
+
+
+def _ex1_random(rng) -> list[Case]:
+    cases = []
     for i in range(3):
         m = float(rng.uniform(0.2, 5.0))
         b = float(rng.uniform(0.5, 30.0))
@@ -95,32 +100,35 @@ EX1 = Exercise(
     answer_name="velocity_impedance",
     kind="function",
     cases=_ex1_cases,
+    random_cases=_ex1_random,
+    shortcuts=("impedlib.frequency.impedance",),
     reference=_velocity_impedance,
     extract="tf_response",   # runs in the grading kernel: impedlib.grading.extractors
     compare=_compare_response,
     mistakes=[
         Mistake(name="position form where the velocity form is meant",
-                hint="You returned F/X = m s^2 + b s + k (the position form). The velocity form relates force "
-                     "to velocity: V = s X, so F/V = (m s^2 + b s + k)/s = m s + b + k/s.",
+                hint="You returned the position form F/X. The exercise asks for force over VELOCITY: how are "
+                     "V(s) and X(s) related in the Laplace domain (section 2)?",
                 wrong=_wrong_position_form),
         Mistake(name="admittance instead of impedance",
-                hint="You returned 1/(m s^2 + b s + k), the admittance X/F (a compliance, m/N). The "
-                     "impedance is force out over motion in: F/V = m s + b + k/s.",
+                hint="You returned the admittance X/F (a compliance, m/N): motion over force. An impedance is "
+                     "force over motion, here force over velocity.",
                 wrong=_wrong_admittance),
         Mistake(name="velocity admittance instead of impedance",
-                hint="You returned s/(m s^2 + b s + k) = V/F, the (velocity) admittance. Invert it: the "
-                     "impedance is F/V = m s + b + k/s.",
+                hint="You returned V/F, the velocity admittance: velocity over force. The impedance asked for is "
+                     "force over velocity.",
                 wrong=_wrong_velocity_admittance),
         Mistake(name="k*s instead of k/s",
-                hint="A spring's force is k x = k v / s, so in the velocity form the spring term is k/s, "
-                     "not k s (section 2, the Laplace form of the equation of motion).",
+                hint="Your spring term grows with frequency. A spring's force is proportional to the "
+                     "displacement, the INTEGRAL of the velocity: what is an integral in the Laplace domain "
+                     "(section 2)?",
                 wrong=_wrong_k_times_s),
         Mistake(name="missing mass term",
-                hint="The mass contributes m s to F/V (F = m dv/dt): the numerator over s is "
-                     "m s^2 + b s + k.",
+                hint="Your impedance has no mass term: the mass needs the force m dv/dt (section 2).",
                 wrong=_wrong_missing_mass),
     ],
-    hint="Write F = m a + b v + k x with a = s V and x = V / s, and divide by V.",
+    hint="Write F = m a + b v + k x in the Laplace domain with every term expressed through V(s) (section 2), "
+         "then divide by V.",
 )
 
 
@@ -135,6 +143,11 @@ def _ex2_cases(rng) -> list[Case]:
              (0.5, 4.0, 50.0, 1.0)]
     cases = [Case(name=f"m = {m:g} kg, b = {b:g} N s/m, k = {k:g} N/m, omega = {w:g} rad/s",
                   args=(m, b, k, w), description="fixed parameters") for m, b, k, w in fixed]
+    return cases + _ex2_random(rng)
+
+
+def _ex2_random(rng) -> list[Case]:
+    cases = []
     for i in range(3):
         m = float(rng.uniform(0.2, 5.0))
         b = float(rng.uniform(0.5, 20.0))
@@ -238,6 +251,8 @@ EX2 = Exercise(
     answer_name="admittance_bode_point",
     kind="function",
     cases=_ex2_cases,
+    random_cases=_ex2_random,
+    shortcuts=("magnitude_phase", "phasor"),
     reference=_admittance_at,
     validate=_validate_pair,
     compare=_compare_pair,
@@ -265,8 +280,7 @@ EX2 = Exercise(
                      "number (np.angle, or arctan2(Im, Re)).",
                 wrong=_wrong_atan),
         Mistake(name="impedance instead of admittance",
-                hint="You evaluated m s^2 + b s + k (the position-form impedance); the admittance is its "
-                     "reciprocal, 1/(m s^2 + b s + k).",
+                hint="You evaluated the position-form impedance F/X; the exercise asks for the admittance X/F.",
                 wrong=_wrong_impedance_at),
     ],
     hint="Evaluate the compliance Y(s) of section 3 at s = j omega (a complex number), then take its "
@@ -290,6 +304,11 @@ def _ex3_cases(rng) -> list[Case]:
     cases = [Case(name=f"m = {m:g} kg, b = {b:g} N s/m, k = {k:g} N/m", args=(m, b, k),
                   description=("fixed parameters, zeta = "
                                f"{b / (2 * math.sqrt(m * k)):.3g}")) for m, b, k in fixed]
+    return cases + _ex3_random(rng)
+
+
+def _ex3_random(rng) -> list[Case]:
+    cases = []
     for i in range(3):
         m = float(rng.uniform(0.2, 5.0))
         k = float(rng.uniform(10.0, 2000.0))
@@ -374,6 +393,8 @@ EX3 = Exercise(
     answer_name="resonance_peak",
     kind="function",
     cases=_ex3_cases,
+    random_cases=_ex3_random,
+    shortcuts=("resonance",),
     reference=_resonance,
     validate=_validate_triple,
     compare=_compare_triple,

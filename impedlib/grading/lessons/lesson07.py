@@ -30,7 +30,7 @@ def _controller(m, K, B, xi_d, xid_d, xidd_d, inertia=None):
                               dim=len(ref[0]))
 
 
-def _state_cases(rng, with_inertia: bool) -> list[Case]:
+def _state_cases(rng, with_inertia: bool, *, fixed_cases: bool = True, n_random: int = 3) -> list[Case]:
     fixed = [
         dict(m=2.0, K=np.diag([400.0, 100.0]), B=np.diag([40.0, 10.0]),
              xi=np.array([0.12, -0.05]), v=np.array([0.3, 0.2]),
@@ -42,10 +42,10 @@ def _state_cases(rng, with_inertia: bool) -> list[Case]:
              f_int=np.array([2.0, -4.0]), M_d=4.0),
     ]
     cases = []
-    for i, c in enumerate(fixed):
+    for i, c in enumerate(fixed if fixed_cases else []):
         cases.append(c | {"name": f"fixed #{i + 1}: m = {c['m']:g} kg, "
                                   f"{'diagonal' if i == 0 else 'full'} K and B"})
-    for i in range(3):
+    for i in range(n_random):
         c = dict(m=float(rng.uniform(0.5, 5.0)), K=_spd(rng, 50.0, 800.0), B=_spd(rng, 5.0, 60.0),
                  xi=rng.uniform(-0.5, 0.5, 2), v=rng.uniform(-1.0, 1.0, 2), xi_d=rng.uniform(-0.5, 0.5, 2),
                  xid_d=rng.uniform(-1.0, 1.0, 2), xidd_d=rng.uniform(-3.0, 3.0, 2),
@@ -123,6 +123,8 @@ EX1 = Exercise(
     answer_name="impedance_force",
     kind="function",
     cases=lambda rng: _state_cases(rng, with_inertia=False),
+    random_cases=lambda rng: _state_cases(rng, with_inertia=False, fixed_cases=False, n_random=4),
+    shortcuts=("PointMassImpedance",),
     reference=_impedance_force,
     validate=_validate_vector,
     compare=Compare(rtol=1e-6, atol=1e-9, units="N"),
@@ -137,15 +139,15 @@ EX1 = Exercise(
                      "acts on the mass (m v' = f_con + f_int); the control force must not add it again.",
                 wrong=_w_add_fint),
         Mistake(name="missing feed-forward m xi_d''",
-                hint="Without m*xidd_d the closed loop is not m q'' + B q' + K q = f_int while xi_d "
-                     "accelerates: add the feed-forward term m*xidd_d.",
+                hint="Your law has no feed-forward: while xi_d accelerates, the closed loop is not "
+                     "m q'' + B q' + K q = f_int. Redo the substitution of section 2 with xi_d'' != 0.",
                 wrong=_w_no_feedforward),
         Mistake(name="PD on absolute velocity used for tracking",
-                hint="-B v - K (xi - xi_d) is the lecture's f_pd, a regulation law. For a moving target "
-                     "damp the velocity error v - xid_d and add m*xidd_d.",
+                hint="You wrote the lecture's f_pd, a regulation law. The target must be moving: derive the "
+                     "law of section 2 for a virtual trajectory with velocity and acceleration.",
                 wrong=_w_pd_absolute_velocity),
         Mistake(name="damping on absolute velocity",
-                hint="Damp the velocity error v - xid_d, not v itself: q' = v - xid_d.",
+                hint="You damp the absolute velocity v; the target damps the derivative of q = xi - xi_d.",
                 wrong=_w_pd_absolute_velocity_ff),
         Mistake(name="K on velocity, B on position",
                 hint="K is the stiffness (it multiplies the position error xi - xi_d, N/m) and B the "
@@ -210,34 +212,34 @@ EX2 = Exercise(
     answer_name="inertia_shaping_force",
     kind="function",
     cases=lambda rng: _state_cases(rng, with_inertia=True),
+    random_cases=lambda rng: _state_cases(rng, with_inertia=True, fixed_cases=False, n_random=4),
+    shortcuts=("PointMassImpedance",),
     reference=_inertia_shaping_force,
     validate=_validate_vector,
     compare=Compare(rtol=1e-6, atol=1e-9, units="N"),
     mistakes=[
         Mistake(name="missing f_int term",
-                hint="To change the apparent inertia from m to M_d the controller must act on the measured "
-                     "force: add (m/M_d - 1) * f_int. Without it the closed loop is not "
-                     "M_d q'' + B q' + K q = f_int.",
+                hint="Your law does not use the measured force: without it the apparent inertia stays m and "
+                     "the closed loop is not M_d q'' + B q' + K q = f_int (section 5).",
                 wrong=_w_missing_fint_term),
         Mistake(name="ratio M_d/m instead of m/M_d",
-                hint="Solve M_d q'' = f_int - B q' - K q for q'' and multiply by the plant's mass m: the "
-                     "ratio is m/M_d (plant over target), not M_d/m.",
+                hint="Your mass ratio is upside down: solve the target for q'' and multiply by the PLANT's mass "
+                     "(section 5).",
                 wrong=_w_ratio_inverted),
         Mistake(name="sign of the f_int term",
-                hint="The force term is (m/M_d - 1) f_int: with M_d < m the controller pushes along with the "
-                     "measured force, making the mass feel lighter. You have the opposite sign.",
+                hint="Your f_int term has the wrong sign: with M_d < m the controller must push ALONG with the "
+                     "measured force, making the mass feel lighter.",
                 wrong=_w_fint_sign),
         Mistake(name="f_int term without the -1",
-                hint="f_int already acts on the mass (m v' = f_con + f_int), so the controller adds only "
-                     "(m/M_d - 1) f_int, not (m/M_d) f_int.",
+                hint="Your f_int term forgets that f_int already acts on the mass (m v' = f_con + f_int): the "
+                     "controller supplies only the difference.",
                 wrong=_w_fint_no_minus_one),
         Mistake(name="natural-inertia law (M_d ignored)",
                 hint="This is the law of exercise 07.1, which keeps the plant's mass m: M_d does not "
                      "appear in it. Redo the derivation of section 5 with M_d in the target.",
                 wrong=_w_natural_inertia),
         Mistake(name="feed-forward with the target inertia",
-                hint="The feed-forward accelerates the real mass along xi_d: it is m*xidd_d (plant mass), "
-                     "not M_d*xidd_d.",
+                hint="Your feed-forward uses the target inertia; it must accelerate the REAL mass along xi_d.",
                 wrong=_w_feedforward_scaled),
     ],
     hint="Solve the target M_d q'' + B q' + K q = f_int for q'', then ask what f_con makes the plant "
@@ -272,6 +274,18 @@ def _ex3_cases(rng) -> list[Case]:
     return cases
 
 
+def _ex3_random(rng) -> list[Case]:
+    cases = []
+    for i in range(3):
+        K = _spd(rng, 100.0, 2000.0)
+        xi = rng.uniform(-0.5, 0.5, 2)
+        f = rng.uniform(-20.0, 20.0, 2)
+        cases.append(Case(name=f"random #{i + 1}: full K, xi_c = {np.round(xi, 3).tolist()} m, "
+                               f"f_push = {np.round(f, 2).tolist()} N", args=(K, xi, f),
+                          description="random full stiffness matrix"))
+    return cases
+
+
 def _w_sp_sign(K, xi_c, f_push):
     return xi_c - np.linalg.solve(K, f_push)
 
@@ -299,6 +313,7 @@ EX3 = Exercise(
     answer_name="virtual_setpoint",
     kind="function",
     cases=_ex3_cases,
+    random_cases=_ex3_random,
     reference=_virtual_setpoint,
     validate=_validate_position,
     compare=Compare(rtol=1e-6, atol=1e-10, units="m"),
@@ -313,8 +328,7 @@ EX3 = Exercise(
                      "multiply it by 1000.",
                 wrong=_w_sp_mm),
         Mistake(name="offset instead of set point",
-                hint="You returned the offset K^-1 f_push; the set point is the contact position plus that "
-                     "offset, xi_c + K^-1 f_push.",
+                hint="You returned the offset between set point and contact, not the set point itself.",
                 wrong=_w_sp_offset_only),
         Mistake(name="K instead of K^-1",
                 hint="Force = stiffness x displacement, so the displacement is K^-1 times the force, "
