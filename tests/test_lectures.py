@@ -73,8 +73,8 @@ def test_lecture_fails_exactly_at_exercises_and_checks(name, tmp_path):
         if "check" in tags:
             if not errs:
                 silent_checks.append(f"{where} check({ex_id!r}) did not fail on the stub")
-            elif errs[0]["ename"] not in ("AssertionError", "NameError") or (
-                    errs[0]["ename"] == "AssertionError" and not errs[0]["evalue"].startswith(f"{ex_id} ")):
+            elif errs[0]["ename"] not in ("CheckFailed", "AssertionError", "NameError") or (
+                    errs[0]["ename"] != "NameError" and not errs[0]["evalue"].startswith(f"{ex_id} ")):
                 # a function stub fails its check (AssertionError from the grader: "02.1 unanswered ...");
                 # a value stub leaves the name undefined (NameError)
                 wrong_errors.append(f"{where} check({ex_id!r}) raised {errs[0]['ename']}: {errs[0]['evalue']}")
