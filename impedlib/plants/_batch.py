@@ -206,6 +206,21 @@ def mass_matrix_dot(p, c, s, qd):
     return out
 
 
+def mass_matrix_single(p, q):
+    """M of one state given as a sequence (the numpy kernel serves long arms)."""
+    return mass_matrix(p, *trig(np.asarray(q, dtype=float)))
+
+
+def jacobian_single(p, q):
+    """J of one state given as a sequence."""
+    return jacobian(p, *trig(np.asarray(q, dtype=float)))
+
+
+def coriolis_single(p, q, qd):
+    """``C qd`` of one state given as sequences (RNEA without gravity)."""
+    return rnea(p, *trig(np.asarray(q, dtype=float)), np.asarray(qd, dtype=float), None, 0.0)
+
+
 def forward_dynamics(p, q, qd, tau, f):
     """qdd for broadcast states (``f`` None or (..., 2)): ABA for large batches, else M and a solve."""
     c, s = trig(q)

@@ -1,10 +1,11 @@
 """Fast single-state kernels of a planar arm: plain-float recursions and unrolled two-link forms (private).
 
 For one state of a short arm, Python floats are several times faster than numpy on arrays of a few
-elements. Every function takes the arm's :class:`~impedlib.plants._links.Links` ``p`` and one state as
-sequences of floats (lists or 1-D arrays), does no validation, and returns a numpy array. Each computes the
-same quantity as the reference implementation in :mod:`impedlib.plants.planar_arm` (tested to ~1e-12 in
-``tests/test_plants_kernels.py``) by the planar forms of the classic O(n) algorithms:
+elements. Functions ending in ``2`` are the unrolled two-link forms. Every function takes the arm's
+:class:`~impedlib.plants._links.Links` ``p`` and one state as sequences of floats (lists or 1-D arrays),
+does no validation, and returns a numpy array. Each computes the same quantity as the reference
+implementation in :mod:`impedlib.plants.planar_arm` (tested to ~1e-12 in ``tests/test_plants_kernels.py``)
+by the planar forms of the classic O(n) algorithms:
 
 - composite rigid bodies (CRBA) for M: with ``P_j`` the position of joint j and links j..n taken as one
   body, its first moment ``h_j`` and rotational inertia ``Ic_j`` about joint j give
@@ -64,13 +65,16 @@ def composite(p, cs, sn):
     return hx, hy, ic
 
 
+def mass_matrix2(p, q) -> np.ndarray:
+    """M(q) of two links: the composite-body formulas, where only ``cos q2`` remains."""
+    k = p.mr[1] * p.L[0] * math.cos(float(q[1]))
+    m22 = p.i_joint[1]
+    m12 = m22 + k
+    return np.array([[p.m11_const + 2.0 * k, m12], [m12, m22]])
+
+
 def mass_matrix(p, q) -> np.ndarray:
-    """M(q) by composite bodies; for two links only ``cos q2`` remains."""
-    if p.n == 2:
-        k = p.mr[1] * p.L[0] * math.cos(float(q[1]))
-        m22 = p.i_joint[1]
-        m12 = m22 + k
-        return np.array([[p.m11_const + 2.0 * k, m12], [m12, m22]])
+    """M(q) by composite bodies: ``M_kj = Ic_j + h_j . (P_j - P_k)`` for k <= j."""
     n = p.n
     L = p.L
     cs, sn = trig(as_floats(q))
@@ -123,24 +127,31 @@ def bias(p, cs, sn, qd, grav):
     return out
 
 
+def coriolis2(p, q, qd) -> np.ndarray:
+    """``C(q, qd) qd`` of two links: ``(h (2 qd_1 + qd_2) qd_2, -h qd_1^2)`` with ``h = -m_2 c_2 L_1 sin q2``."""
+    h = -p.mr[1] * p.L[0] * math.sin(float(q[1]))
+    w1 = float(qd[0])
+    w2 = float(qd[1])
+    return np.array([h * (2.0 * w1 + w2) * w2, -h * w1 * w1])
+
+
 def coriolis(p, q, qd) -> np.ndarray:
-    """``C(q, qd) qd`` (RNEA without gravity); for two links ``h = -m_2 c_2 L_1 sin q2``."""
-    if p.n == 2:
-        h = -p.mr[1] * p.L[0] * math.sin(float(q[1]))
-        w1 = float(qd[0])
-        w2 = float(qd[1])
-        return np.array([h * (2.0 * w1 + w2) * w2, -h * w1 * w1])
+    """``C(q, qd) qd`` by RNEA with zero acceleration and no gravity."""
     cs, sn = trig(as_floats(q))
     return np.array(bias(p, cs, sn, as_floats(qd), 0.0))
+
+
+def gravity2(p, q) -> np.ndarray:
+    """g(q) of two links."""
+    coef = p.grav_coef
+    q1 = float(q[0])
+    g2 = coef[1] * math.cos(q1 + float(q[1]))
+    return np.array([g2 + coef[0] * math.cos(q1), g2])
 
 
 def gravity(p, q) -> np.ndarray:
     """``g_k = sum_{i >= k} grav_coef_i cos(phi_i)``."""
     coef = p.grav_coef
-    if p.n == 2:
-        q1 = float(q[0])
-        g2 = coef[1] * math.cos(q1 + float(q[1]))
-        return np.array([g2 + coef[0] * math.cos(q1), g2])
     n = p.n
     out = [0.0] * n
     phi = 0.0
@@ -170,15 +181,18 @@ def tip_rel(p, cs, sn):
     return rx, ry
 
 
+def jacobian2(p, q) -> np.ndarray:
+    """J(q) of two links, shape (2, 2)."""
+    q1 = float(q[0])
+    p2 = q1 + float(q[1])
+    L1, L2 = p.L
+    x2 = L2 * math.cos(p2)
+    y2 = L2 * math.sin(p2)
+    return np.array([[-L1 * math.sin(q1) - y2, -y2], [L1 * math.cos(q1) + x2, x2]])
+
+
 def jacobian(p, q) -> np.ndarray:
     """``J[:, k] = z x (p_tip - P_k)``, shape (2, n)."""
-    if p.n == 2:
-        q1 = float(q[0])
-        p2 = q1 + float(q[1])
-        L1, L2 = p.L
-        x2 = L2 * math.cos(p2)
-        y2 = L2 * math.sin(p2)
-        return np.array([[-L1 * math.sin(q1) - y2, -y2], [L1 * math.cos(q1) + x2, x2]])
     cs, sn = trig(as_floats(q))
     rx, ry = tip_rel(p, cs, sn)
     return np.array([[-v for v in ry], rx])

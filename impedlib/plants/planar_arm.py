@@ -41,6 +41,8 @@ wrong shapes give wrong numbers or obscure errors: use them only behind a valida
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 from .._validation import as_finite_array, as_nonnegative, as_positive, as_state, as_vector
@@ -256,6 +258,7 @@ class PlanarArm:
             arr.setflags(write=False)
         # the parameters in the forms the kernels use (plain-float lists and arrays)
         self._p = Links(self.masses, self.lengths, self.com, self.inertias, self.damping, float(g_arr))
+        self._bind_kernels()
 
     @property
     def gravity_accel(self) -> float:
@@ -390,28 +393,22 @@ class PlanarArm:
         return single(q) if q.ndim == 1 else batched(q)
 
     # ------------------------------------------------------------------ unchecked single-state kernels
-    # Each is the float kernel of _scalar up to _scalar.MAX_N links (FD_MAX_N for forward dynamics) and
-    # the numpy kernel of _batch beyond, where numpy is faster than Python loops.
-    def _mass_matrix_unchecked(self, q) -> np.ndarray:
-        if self.n <= _scalar.MAX_N:
-            return _scalar.mass_matrix(self._p, q)
-        return _batch.mass_matrix(self._p, *_batch.trig(np.asarray(q, float)))
+    def _bind_kernels(self) -> None:
+        """Bind the unchecked single-state entry points (module docstring) to the fastest kernel for this n.
 
-    def _coriolis_unchecked(self, q, qd) -> np.ndarray:
-        if self.n <= _scalar.MAX_N:
-            return _scalar.coriolis(self._p, q, qd)
-        c, s = _batch.trig(np.asarray(q, float))
-        return _batch.rnea(self._p, c, s, np.asarray(qd, float), None, 0.0)
+        Two links: the unrolled forms of ``_scalar``; up to ``_scalar.MAX_N`` links: its float recursions;
+        longer arms: the numpy kernels of ``_batch`` (faster than Python loops there). Bound once, so a
+        call costs no dispatch.
+        """
+        p, n = self._p, self.n
 
-    def _gravity_unchecked(self, q) -> np.ndarray:
-        if self.n <= _scalar.MAX_N:
-            return _scalar.gravity(self._p, q)
-        return _batch.gravity(self._p, np.asarray(q, float))
+        def pick(two, floats, numpy_kernel):
+            return partial(two if n == 2 else floats if n <= _scalar.MAX_N else numpy_kernel, p)
 
-    def _jacobian_unchecked(self, q) -> np.ndarray:
-        if self.n <= _scalar.MAX_N:
-            return _scalar.jacobian(self._p, q)
-        return _batch.jacobian(self._p, *_batch.trig(np.asarray(q, float)))
+        self._mass_matrix_unchecked = pick(_scalar.mass_matrix2, _scalar.mass_matrix, _batch.mass_matrix_single)
+        self._coriolis_unchecked = pick(_scalar.coriolis2, _scalar.coriolis, _batch.coriolis_single)
+        self._gravity_unchecked = pick(_scalar.gravity2, _scalar.gravity, _batch.gravity)
+        self._jacobian_unchecked = pick(_scalar.jacobian2, _scalar.jacobian, _batch.jacobian_single)
 
     def _jacobian_dot_unchecked(self, q, qd) -> np.ndarray:
         return _scalar.jacobian_dot(self._p, q, qd)
