@@ -42,8 +42,8 @@ import numpy as np
 
 from ._validation import as_finite_array, as_gain, as_positive
 from .controllers import CartesianImpedance, JointImpedance, PDGravity, PointMassImpedance
-from .dynamics import _wrap_unchecked
 from .errors import ParameterError, ShapeError
+from .plants.angles import _wrap_unchecked
 from .references import Setpoint, as_reference
 
 __all__ = [

@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..dynamics import _wrap_unchecked
 from ..errors import ParameterError
 from ..plants import task_space
+from ..plants.angles import _wrap_unchecked
 
 __all__: list[str] = []
 
