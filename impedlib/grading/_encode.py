@@ -29,6 +29,7 @@ and the nesting depth is capped. Data over a limit raises :class:`OutputTooLarge
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -273,6 +274,10 @@ def _decode_array(data: dict, depth: int, budget: _Budget) -> np.ndarray:
     name = data.get("dtype", "float64")
     if not isinstance(name, str) or len(name) > 32:
         raise ValueError(f"bad dtype {name!r:.40}")
+    sized = re.fullmatch(r"[<>|=]?[USa](\d+)", name)
+    if sized and int(sized.group(1)) * 4 > _MAX_ITEMSIZE:
+        raise OutputTooLargeError(f"array elements of {int(sized.group(1)) * 4} bytes are not accepted "
+                                  f"(at most {_MAX_ITEMSIZE})")
     try:
         dtype = np.dtype(name)
     except (TypeError, ValueError) as exc:

@@ -7,10 +7,15 @@
 The zip holds, at its root (Gradescope's autograder layout, see
 https://gradescope-autograders.readthedocs.io/en/latest/specs/):
 
-- ``setup.sh``: installs impedlib (from the wheel in ``wheels/`` when there is one, else from PyPI at
-  this version) with its ``lab`` extra (ipykernel, ipywidgets) on Gradescope's Ubuntu image;
-- ``run_autograder``: grades the notebook(s) in ``/autograder/submission`` with ``impedlib grade``
-  against the pristine lecture shipped in ``lectures/`` and writes ``/autograder/results/results.json``;
+- ``setup.sh``: installs bubblewrap (apt) and impedlib (from the wheel in ``wheels/`` when there is one,
+  else from PyPI at this version) with its ``lab`` extra (ipykernel, ipywidgets) on Gradescope's Ubuntu
+  image, then makes the installed package and site-packages owned by root and not writable by others
+  (:func:`impedlib.grading.sandbox.harden`);
+- ``run_autograder``: grades the notebook(s) in ``/autograder/submission`` with ``impedlib grade
+  --sandbox auto`` (bubblewrap; where the platform forbids namespaces, the kernel runs as a separate
+  unprivileged user) against the pristine lecture shipped in ``lectures/`` and writes
+  ``/autograder/results/results.json``, whose ``extra_data.protection`` and ``output`` say which
+  protection was used;
 - ``lectures/NN_*.ipynb``: the pristine lecture; ``wheels/impedlib-*.whl``: this impedlib, built from the
   source tree (or the one given with ``--wheel``); ``bundle.json``: lesson, version, exercises, points.
 
@@ -33,13 +38,16 @@ __all__ = ["build_bundle", "setup_script", "run_script", "add_arguments", "run"]
 
 
 def setup_script(version: str) -> str:
-    """Gradescope's ``setup.sh``: install Python 3 and impedlib (the bundled wheel, else PyPI)."""
+    """Gradescope's ``setup.sh``: install bubblewrap, Python 3 and impedlib (the bundled wheel, else PyPI),
+    and harden the installation (root-owned, not writable by others) for the unprivileged-user fallback."""
     return f"""#!/usr/bin/env bash
 # Gradescope autograder setup (runs once, as root, when the image is built).
 set -euo pipefail
 cd "$(dirname "$0")"
+apt-get update -qq
+# bubblewrap: every kernel runs in a sandbox (impedlib grade refuses to grade without one)
+apt-get install -y -qq bubblewrap || echo "bubblewrap could not be installed: the unprivileged-user fallback will be used"
 if ! command -v python3 >/dev/null 2>&1 || ! python3 -m pip --version >/dev/null 2>&1; then
-  apt-get update -qq
   apt-get install -y -qq python3 python3-pip python3-venv
 fi
 WHEEL=$(ls wheels/impedlib-*.whl 2>/dev/null | head -n 1 || true)
@@ -52,6 +60,8 @@ fi
 python3 -m pip install --no-cache-dir "$TARGET" \\
   || python3 -m pip install --no-cache-dir --break-system-packages "$TARGET"
 python3 -m impedlib --version
+# the package and site-packages owned by root, read-only to others (the kernel never runs as root)
+python3 -m impedlib.grading.sandbox harden
 """
 
 
@@ -59,7 +69,7 @@ def run_script(lesson: str, lecture_name: str, *, timeout: float, notebook_timeo
                memory_limit_mb: float) -> str:
     """Gradescope's ``run_autograder``: grade the submission folder, write ``results/results.json``."""
     opts = (f"--lesson {shlex.quote(lesson)} --timeout {timeout:g} --notebook-timeout {notebook_timeout:g} "
-            f"--memory-limit {memory_limit_mb:g}")
+            f"--memory-limit {memory_limit_mb:g} --sandbox auto")
     return f"""#!/usr/bin/env bash
 # Gradescope autograder: grade lesson {lesson} ({lecture_name}) with impedlib.
 set -u
