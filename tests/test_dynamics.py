@@ -659,3 +659,18 @@ def test_wrap_angle_returns_in_range_angles_exactly():
     k = (y - w) / (2 * np.pi)
     np.testing.assert_allclose(k, np.round(k), atol=1e-9)
     np.testing.assert_allclose(w[:3], np.pi)
+
+
+def test_dynamics_module_is_a_shim_for_plants():
+    # the code moved to impedlib.plants; the old import path gives the very same objects
+    import impedlib
+    import impedlib.dynamics as dynamics
+    import impedlib.plants as plants
+
+    assert dynamics.PlanarArm is plants.PlanarArm is impedlib.PlanarArm
+    assert dynamics.PointMass is plants.PointMass is impedlib.PointMass
+    assert dynamics.wrap_angle is plants.wrap_angle is impedlib.wrap_angle
+    assert plants.PlanarArm.__module__ == "impedlib.plants.planar_arm"
+    # the private helper controllers and energy import from here still works
+    x = np.array([4.0, -0.5])
+    np.testing.assert_array_equal(dynamics._wrap_unchecked(x), wrap_angle(x))

@@ -24,10 +24,9 @@ class Links:
         self.m = masses.tolist()
         self.L = lengths.tolist()
         self.r = com.tolist()
-        self.I = inertias.tolist()
         self.b = damping.tolist()
         self.mr = [m * r for m, r in zip(self.m, self.r, strict=True)]
-        self.i_joint = [i + m * r * r for i, m, r in zip(self.I, self.m, self.r, strict=True)]
+        self.i_joint = [i + m * r * r for i, m, r in zip(inertias.tolist(), self.m, self.r, strict=True)]
         self.mu_next = [float(np.sum(masses[j + 1:])) for j in range(n)]
         self.mr_arr = masses * com
         self.i_joint_arr = np.asarray(self.i_joint)
