@@ -1,0 +1,330 @@
+"""The closed loop as one ODE: state layout, right-hand side, and the recorded signals.
+
+The state is ``y = (q, qd, z_env, z_ctrl)``: the plant's positions and velocities, then the environment's
+own state (a crank's angle and rate), then the controller's (an admittance's commanded motion); the last
+two may be empty. One right-hand-side evaluation computes, in this order (``CONTRIBUTING.md``):
+
+1. ``x, xd`` of the end effector from ``q, qd``;
+2. ``f_int = env(t, x, xd, z_env)``, the force of the environment on the robot;
+3. ``tau = controller(t, q, qd, f_int)`` (a stateful controller: ``output(t, q, qd, f_int, z_ctrl)``);
+4. ``qdd = plant.forward_dynamics(q, qd, tau, f_int)``, and the derivatives of ``z_env`` and ``z_ctrl``.
+
+After the run, :meth:`ClosedLoop.record` recomputes the signals a trajectory carries (``tau``, ``f_int``,
+``qdd``, ``x``, ``xd``, energies) over all samples at once: in one batched call wherever the plant, the
+controller or the environment accepts batches (class attribute ``supports_batch = True``), row by row
+otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from ..errors import ParameterError, ShapeError
+
+__all__ = ["ClosedLoop", "Diverged", "LoopError"]
+
+
+class Diverged(Exception):
+    """Internal: the loop ran away at time ``t`` (s); ``reason`` says how."""
+
+    def __init__(self, t: float, reason: str):
+        super().__init__(reason)
+        self.t = t
+        self.reason = reason
+
+
+class LoopError(Exception):
+    """Internal: the controller, the environment or the plant raised ``error`` at time ``t`` (s)."""
+
+    def __init__(self, t: float, error: Exception):
+        super().__init__(str(error))
+        self.t = t
+        self.error = error
+
+
+def _declared_size(obj, name: str) -> int | None:
+    """An integer attribute (``n``, ``task_dim``) if the object declares one, else None."""
+    value = getattr(obj, name, None)
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        return int(value)
+    return None
+
+
+class _Environment:
+    """A uniform view of an environment: None (free space), a plain callable, or the protocol object."""
+
+    def __init__(self, env, task_dim: int):
+        self.env = env
+        self.task_dim = task_dim
+        self.free = env is None
+        self.protocol = env is not None and hasattr(env, "force")
+        if not (self.free or self.protocol or callable(env)):
+            raise ParameterError(
+                f"environment must be None, a callable env(t, x, xd) -> f_int, or an object with a "
+                f"force(t, x, xd, z) method; got {type(env).__name__}")
+        declared = _declared_size(env, "task_dim")
+        if declared is not None and declared != task_dim:
+            raise ShapeError(f"the environment works in {declared}-D task space but the plant's end effector "
+                             f"moves in {task_dim}-D")
+        self.n_states = int(getattr(env, "n_states", 0) or 0) if self.protocol else 0
+        self.batch = bool(getattr(env, "supports_batch", False)) and self.protocol
+        self._force = env.force if self.protocol else (lambda t, x, xd, z: env(t, x, xd))
+        self._shape = (task_dim,)
+
+    def initial_state(self) -> np.ndarray:
+        if self.n_states == 0:
+            return np.zeros(0)
+        z0 = np.asarray(self.env.initial_state(), dtype=float).reshape(-1)
+        if z0.shape != (self.n_states,):
+            raise ParameterError(f"environment.initial_state() must have shape ({self.n_states},), "
+                                 f"got {z0.shape}")
+        return z0
+
+    def force(self, t, x, xd, z) -> np.ndarray:
+        """``f_int`` (N) at one state, shape (task_dim,)."""
+        f = self._force(t, x, xd, z)
+        if type(f) is np.ndarray and f.shape == self._shape:
+            return f
+        f = np.asarray(f, dtype=float)
+        if f.size != self.task_dim:
+            raise ShapeError(f"the environment returned f_int of shape {f.shape}; the end effector moves in "
+                             f"{self.task_dim}-D, so it must return shape ({self.task_dim},)")
+        return f.reshape(self.task_dim)
+
+    def forces(self, t, x, xd, z) -> np.ndarray:
+        """``f_int`` (N) at a batch of states (rows), shape (N, task_dim): one call if the environment
+        accepts batches, one call per row otherwise."""
+        count = len(t)
+        if self.free:
+            return np.zeros((count, self.task_dim))
+        if self.batch:
+            f = np.asarray(self._force(t, x, xd, z), dtype=float)
+            if f.shape == (count, self.task_dim):
+                return f
+            raise ShapeError(f"the environment returned f_int of shape {f.shape} for a batch of {count} "
+                             f"states; it must return shape ({count}, {self.task_dim})")
+        out = np.empty((count, self.task_dim))
+        for k in range(count):
+            out[k] = self.force(t[k], x[k], xd[k], z[k])
+        return out
+
+    def state_derivative(self, t, x, xd, z) -> np.ndarray:
+        return np.asarray(self.env.state_derivative(t, x, xd, z), dtype=float).reshape(self.n_states)
+
+    def events(self) -> list[Callable]:
+        if not self.protocol or not hasattr(self.env, "events"):
+            return []
+        return list(self.env.events())
+
+
+class ClosedLoop:
+    """A plant, a controller and an environment as one ODE ``y' = f(t, y)``.
+
+    Parameters
+    ----------
+    plant : PlanarArm or PointMass
+        The robot (``n``, ``task_dim``, forward dynamics, end-effector kinematics, energies).
+    controller : callable or stateful controller
+        ``controller(t, q, qd, f_int) -> tau``, or an object with ``n_states``, ``initial_state``,
+        ``output`` and ``state_derivative``.
+    environment : None, callable or environment object
+        ``env(t, x, xd) -> f_int`` or the environment protocol; None is free space.
+
+    Attributes
+    ----------
+    n, task_dim : int
+        Sizes of ``q`` and of ``x``.
+    size : int
+        Length of the state ``y = (q, qd, z_env, z_ctrl)``.
+    i_q, i_qd, i_env, i_ctrl : slice
+        Where each part sits in ``y``.
+
+    Raises
+    ------
+    ParameterError
+        A controller or environment that follows neither protocol.
+    ShapeError
+        A controller or environment built for another size.
+
+    Examples
+    --------
+    >>> from impedlib.plants import PointMass
+    >>> loop = ClosedLoop(PointMass(2.0), lambda t, x, v, f: -8.0 * x, None)
+    >>> loop.derivative(0.0, np.array([0.5, 0.0]))            # (v, f / m)
+    array([ 0., -2.])
+    """
+
+    def __init__(self, plant, controller, environment):
+        self.plant, self.controller, self.environment = plant, controller, environment
+        self.n = n = int(plant.n)
+        self.task_dim = int(plant.task_dim)
+        self.n_ctrl = _controller_states(controller)
+        declared = _declared_size(controller, "n")
+        if declared is not None and declared != n:
+            raise ShapeError(f"the controller was built for n={declared} coordinates but the plant has n={n} "
+                             "(give the controller a model of the same size)")
+        self.env = _Environment(environment, self.task_dim)
+        self.n_env = self.env.n_states
+        self.i_q, self.i_qd = slice(0, n), slice(n, 2 * n)
+        self.i_env = slice(2 * n, 2 * n + self.n_env)
+        self.i_ctrl = slice(2 * n + self.n_env, 2 * n + self.n_env + self.n_ctrl)
+        self.size = 2 * n + self.n_env + self.n_ctrl
+        # the single-state methods, looked up once: the right-hand side is the hot path
+        self._fd = getattr(plant, "_forward_dynamics_unchecked", None) or plant.forward_dynamics
+        self._ee = getattr(plant, "_end_effector_unchecked", None) or plant.end_effector
+        self._eev = getattr(plant, "_end_effector_velocity_unchecked", None) or plant.end_effector_velocity
+        self._tau = controller.output if self.n_ctrl else controller
+        self._zero_force = np.zeros(self.task_dim)
+        self._tau_shape = (n,)
+
+    # ------------------------------------------------------------------------------------------ state
+    def initial_state(self, t0: float, q0: np.ndarray, qd0: np.ndarray) -> np.ndarray:
+        """``y0 = (q0, qd0, z_env0, z_ctrl0)``, asking the environment and the controller for theirs."""
+        z_env0 = self.env.initial_state()
+        z_ctrl0 = (np.asarray(self.controller.initial_state(t0, q0.copy(), qd0.copy()), dtype=float).reshape(-1)
+                   if self.n_ctrl else np.zeros(0))
+        if z_ctrl0.shape != (self.n_ctrl,):
+            raise ParameterError(f"controller.initial_state() must have shape ({self.n_ctrl},), "
+                                 f"got {z_ctrl0.shape}")
+        return np.concatenate([q0, qd0, z_env0, z_ctrl0])
+
+    # ------------------------------------------------------------------------------- right-hand side
+    def _signals(self, t, y):
+        """``(f_int, tau, qdd)`` at one state: the four steps of the module docstring."""
+        n = self.n
+        q, qd = y[:n], y[n:2 * n]
+        if self.env.free:
+            f = self._zero_force
+        else:
+            f = self.env.force(t, self._ee(q), self._eev(q, qd), y[self.i_env])
+        tau = self._tau(t, q, qd, f, y[self.i_ctrl]) if self.n_ctrl else self._tau(t, q, qd, f)
+        if not (type(tau) is np.ndarray and tau.shape == self._tau_shape):
+            tau = np.asarray(tau, dtype=float)
+            if tau.size != n:
+                raise ShapeError(f"the controller returned tau of shape {tau.shape}; for a plant with n={n} it "
+                                 f"must return shape ({n},)")
+            tau = tau.reshape(n)
+        return f, tau, self._fd(q, qd, tau, f)
+
+    def derivative(self, t: float, y: np.ndarray) -> np.ndarray:
+        """The right-hand side ``y' = (qd, qdd, z_env', z_ctrl')``.
+
+        Raises
+        ------
+        Diverged
+            The derivative is not finite.
+        LoopError
+            The controller, the environment or the plant raised (the error and the time are on it).
+        """
+        try:
+            f, tau, qdd = self._signals(t, y)
+            n = self.n
+            if self.size == 2 * n:
+                dy = np.concatenate((y[n:], qdd))
+            else:
+                dy = np.empty(self.size)
+                dy[:n] = y[n:2 * n]
+                dy[n:2 * n] = qdd
+                q, qd = y[:n], y[n:2 * n]
+                if self.n_env:
+                    dy[self.i_env] = self.env.state_derivative(t, self._ee(q), self._eev(q, qd), y[self.i_env])
+                if self.n_ctrl:
+                    dy[self.i_ctrl] = self.controller.state_derivative(t, q, qd, f, y[self.i_ctrl])
+        except Exception as exc:
+            raise LoopError(t, exc) from exc
+        if not math.isfinite(sum(dy.tolist())):   # one sum: a NaN or inf anywhere makes it non-finite
+            raise Diverged(t, "the state derivative became non-finite")
+        return dy
+
+    def switching_functions(self) -> list[Callable[[float, np.ndarray], float]]:
+        """The environment's switching functions as functions ``g(t, y)`` of the solver's state."""
+        n, i_env, ee, eev = self.n, self.i_env, self._ee, self._eev
+
+        def on_state(g):
+            def switching(t, y):
+                q, qd = y[:n], y[n:2 * n]
+                return float(g(t, ee(q), eev(q, qd), y[i_env]))
+            return switching
+
+        return [on_state(g) for g in self.env.events()]
+
+    def force_magnitudes(self, t: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """``|f_int|`` (N) at a few states, the columns of ``y`` (shape (size, k)) at times ``t`` (k,)."""
+        Y = y.T
+        Q, QD = Y[:, self.i_q], Y[:, self.i_qd]
+        if self.env.batch:
+            x = self.plant.end_effector(Q)
+            xd = self.plant.end_effector_velocity(Q, QD)
+            f = self.env.forces(t, x, xd, Y[:, self.i_env])
+        else:
+            f = np.array([self.env.force(t[k], self._ee(Q[k]), self._eev(Q[k], QD[k]), Y[k, self.i_env])
+                          for k in range(len(t))])
+        return np.sqrt(np.einsum("ij,ij->i", f, f))
+
+    # ------------------------------------------------------------------------------------- recording
+    def record(self, t: np.ndarray, Y: np.ndarray) -> dict[str, np.ndarray]:
+        """The signals a trajectory carries at samples ``t`` (N,) of the state ``Y`` (N, size).
+
+        Returns
+        -------
+        dict
+            ``q, qd, qdd, tau, f_int, x, xd, kinetic, potential, energy, z_env, z_ctrl`` as arrays with
+            one row per sample.
+        """
+        count, n, d = len(t), self.n, self.task_dim
+        q, qd = Y[:, self.i_q].copy(), Y[:, self.i_qd].copy()
+        z_env, z_ctrl = Y[:, self.i_env].copy(), Y[:, self.i_ctrl].copy()
+        if count == 0:
+            empty = np.empty((0, n))
+            return {"q": q, "qd": qd, "qdd": empty, "tau": empty.copy(), "f_int": np.empty((0, d)),
+                    "x": np.empty((0, d)), "xd": np.empty((0, d)), "kinetic": np.empty(0),
+                    "potential": np.empty(0), "energy": np.empty(0), "z_env": z_env, "z_ctrl": z_ctrl}
+        x = np.asarray(self.plant.end_effector(q), dtype=float).reshape(count, d)
+        xd = np.asarray(self.plant.end_effector_velocity(q, qd), dtype=float).reshape(count, d)
+        f_int = self.env.forces(t, x, xd, z_env)
+        tau = self._record_tau(t, q, qd, f_int, z_ctrl)
+        qdd = np.asarray(self.plant.forward_dynamics(q, qd, tau, f_int), dtype=float).reshape(count, n)
+        kinetic = np.asarray(self.plant.kinetic_energy(q, qd), dtype=float).reshape(count)
+        potential = np.asarray(self.plant.potential_energy(q), dtype=float).reshape(count)
+        return {"q": q, "qd": qd, "qdd": qdd, "tau": tau, "f_int": f_int, "x": x, "xd": xd, "kinetic": kinetic,
+                "potential": potential, "energy": kinetic + potential, "z_env": z_env, "z_ctrl": z_ctrl}
+
+    def _record_tau(self, t, q, qd, f_int, z_ctrl) -> np.ndarray:
+        """The controller's output at every sample: one batched call if it accepts batches."""
+        count, n = len(t), self.n
+        if getattr(self.controller, "supports_batch", False):
+            tau = (self._tau(t, q, qd, f_int, z_ctrl) if self.n_ctrl else self._tau(t, q, qd, f_int))
+            tau = np.asarray(tau, dtype=float)
+            if tau.shape == (count, n):
+                return tau
+            raise ShapeError(f"the controller returned tau of shape {tau.shape} for a batch of {count} states; "
+                             f"it must return shape ({count}, {n})")
+        tau = np.empty((count, n))
+        for k in range(count):
+            tau[k] = self._tau_row(t[k], q[k], qd[k], f_int[k], z_ctrl[k])
+        return tau
+
+    def _tau_row(self, t, q, qd, f, z) -> np.ndarray:
+        tau = self._tau(t, q, qd, f, z) if self.n_ctrl else self._tau(t, q, qd, f)
+        tau = np.asarray(tau, dtype=float)
+        if tau.size != self.n:
+            raise ShapeError(f"the controller returned tau of shape {tau.shape}; for a plant with n={self.n} it "
+                             f"must return shape ({self.n},)")
+        return tau.reshape(self.n)
+
+
+def _controller_states(controller) -> int:
+    """The size of a controller's own state (0 for a plain callable), checking the protocol."""
+    n_states = int(getattr(controller, "n_states", 0) or 0)
+    if n_states > 0:
+        for name in ("initial_state", "output", "state_derivative"):
+            if not callable(getattr(controller, name, None)):
+                raise ParameterError(f"controller has n_states={n_states} but no {name}() method "
+                                     "(see the stateful-controller protocol in CONTRIBUTING.md)")
+    elif not callable(controller):
+        raise ParameterError(f"controller must be callable as controller(t, q, qd, f_int) -> tau, got "
+                             f"{type(controller).__name__}")
+    return n_states
