@@ -26,7 +26,7 @@ largest increase.
 Examples
 --------
 >>> import numpy as np
->>> from impedlib.dynamics import PlanarArm
+>>> from impedlib.plants import PlanarArm
 >>> arm = PlanarArm.uniform_rods(2)
 >>> q, qd = np.array([[0.1, 0.2], [0.0, 0.0]]), np.array([[1.0, 0.0], [0.0, 0.0]])
 >>> pd_gravity_lyapunov(arm, q, qd, Kp=10.0, target=[0.0, 0.0]).round(4)
@@ -131,7 +131,7 @@ def mechanical_energy(model, q, qd):
 
     Examples
     --------
-    >>> from impedlib.dynamics import PointMass
+    >>> from impedlib.plants import PointMass
     >>> mechanical_energy(PointMass(2.0), [0.0], [3.0])
     9.0
     """
@@ -155,7 +155,7 @@ def psi(model, q, Kp, target, t=None):
 
     Examples
     --------
-    >>> from impedlib.dynamics import PlanarArm
+    >>> from impedlib.plants import PlanarArm
     >>> arm = PlanarArm.uniform_rods(1, gravity=10.0)
     >>> psi(arm, [0.0], Kp=2.0, target=[1.0])       # 1/2 * 2 * 1^2 - 0
     1.0
@@ -184,7 +184,7 @@ def pd_gravity_lyapunov(model, q, qd, Kp, target, t=None):
 
     Examples
     --------
-    >>> from impedlib.dynamics import PointMass
+    >>> from impedlib.plants import PointMass
     >>> pd_gravity_lyapunov(PointMass(1.0), [0.5], [1.0], Kp=4.0, target=0.0)
     1.0
     """
@@ -214,7 +214,7 @@ def interaction_power(model, q, qd, f_int):
 
     Examples
     --------
-    >>> from impedlib.dynamics import PointMass
+    >>> from impedlib.plants import PointMass
     >>> interaction_power(PointMass(1.0, dim=2), [0.0, 0.0], [1.0, 2.0], [3.0, -1.0])
     1.0
     """
@@ -250,7 +250,7 @@ def pd_gravity_lyapunov_rate(model, q, qd, Kd, f_int=None):
 
     Examples
     --------
-    >>> from impedlib.dynamics import PointMass
+    >>> from impedlib.plants import PointMass
     >>> pd_gravity_lyapunov_rate(PointMass(1.0), [0.0], [2.0], Kd=3.0)
     -12.0
     """
@@ -281,7 +281,7 @@ def joint_impedance_storage(model, q, qd, stiffness, reference, t=None):
 
     Examples
     --------
-    >>> from impedlib.dynamics import PointMass
+    >>> from impedlib.plants import PointMass
     >>> joint_impedance_storage(PointMass(2.0), [0.1], [1.0], stiffness=100.0, reference=0.0)
     1.5
     """
@@ -321,7 +321,7 @@ def cartesian_impedance_storage(model, q, qd, stiffness, reference, t=None):
     Examples
     --------
     >>> import numpy as np
-    >>> from impedlib.dynamics import PlanarArm
+    >>> from impedlib.plants import PlanarArm
     >>> arm = PlanarArm.point_masses([1.0, 1.0], [1.0, 1.0])
     >>> q = np.array([0.0, np.pi / 2])
     >>> round(cartesian_impedance_storage(arm, q, [0.0, 0.0], 100.0, arm.end_effector(q) + [0.1, 0.0]), 12)
@@ -406,7 +406,7 @@ def lyapunov_function(controller, plant=None) -> Callable:
 
     Examples
     --------
-    >>> from impedlib.dynamics import PointMass
+    >>> from impedlib.plants import PointMass
     >>> from impedlib.controllers import PointMassImpedance
     >>> V = lyapunov_function(PointMassImpedance(1.0, 100.0, 10.0, reference=0.0))
     >>> callable(V)

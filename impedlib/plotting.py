@@ -307,7 +307,7 @@ def plot_arm(arm, q, ax=None, *, wall=None, crank=None, target=None, color="C0",
 
     Parameters
     ----------
-    arm : impedlib.dynamics.PlanarArm
+    arm : impedlib.plants.PlanarArm
         Anything with ``joint_positions(q) -> (n + 1, 2)`` (base, inner joints, tip; m).
     q : array_like (n,)
         Joint angles (rad; joint 1 from +x, later ones relative).
