@@ -402,28 +402,23 @@ def test_real_lecture_is_gradable(lecture):
         assert f'check("{ex}"' in plan.steps[k - 1].source.replace("'", '"')   # collected at the check cell
 
 
-def _mistake_source(ex) -> str | None:
-    """Exercise-cell code answering with the exercise's first usable catalogued mistake."""
-    for j, m in enumerate(ex.mistakes):
-        head = f"from impedlib.grading import get_exercise as _get\n_m = _get({ex.id!r}).mistakes[{j}]\n"
-        if m.wrong is not None:
-            body = "_m.wrong()" if ex.kind == "value" else None
-            call = "_m.wrong(*args, **kwargs)"
-        elif m.example is not None and ex.extract is None:
-            head += f"_ref = _get({ex.id!r}).reference\n"
-            body = "_m.make_example(_ref())" if ex.kind == "value" else None
-            call = "_m.make_example(_ref(*args, **kwargs))"
-        else:
-            continue
-        if ex.kind == "value":
-            return head + f"{ex.answer_name} = {body}\n"
-        return head + f"def {ex.answer_name}(*args, **kwargs):\n    return {call}\n"
-    return None
+def _reference_source(ex) -> str:
+    """Exercise-cell code that answers by calling the exercise's reference through the public lookup."""
+    head = "from impedlib.grading import get_exercise as _get\n"
+    if ex.kind == "value":
+        return head + f"{ex.answer_name} = _get({ex.id!r}).reference()\n"
+    return head + f"def {ex.answer_name}(*args, **kwargs):\n    return _get({ex.id!r}).reference(*args, **kwargs)\n"
+
+
+#: a catalogued mistake of lesson 01 written as a student would (01.3: np.mod lands in [0, 2 pi))
+WRAP_MISTAKE = ("import numpy as np\n\ndef wrap_angle(theta):\n"
+                "    return np.mod(np.asarray(theta, dtype=float), 2 * np.pi)\n")
 
 
 def test_real_lesson_smoke(tmp_path):
-    """One real lesson end to end: the solution gets full marks, the lecture zero (unanswered), and a
-    notebook answering each exercise with its first catalogued mistake loses those points with the hint."""
+    """One real lesson end to end: the solution gets full marks, the lecture zero (unanswered), an answer
+    that calls the reference through ``get_exercise`` earns nothing (the grading kernel holds no spec), and
+    a catalogued mistake written by hand loses its points with the mistake's hint."""
     pairs = [(lec, REPO / "solutions" / lec.name) for lec in LECTURES if (REPO / "solutions" / lec.name).exists()]
     if not pairs:
         pytest.skip("no lesson with both solutions/ and lectures/ notebooks yet")
@@ -431,26 +426,27 @@ def test_real_lesson_smoke(tmp_path):
 
     lecture, solution = pairs[0]
     nb = json.loads(lecture.read_text())
-    expected_hints = {}
+    hinted = {}
     for cell in nb["cells"]:
         ex_id = cell.get("metadata", {}).get("impedlib", {}).get("exercise")
         if ex_id and "exercise" in cell["metadata"].get("tags", []):
-            ex = get_exercise(ex_id)
-            src = _mistake_source(ex)
-            if src is not None:
-                cell["source"] = src
-                expected_hints[ex_id] = next(m.hint for m in ex.mistakes if m.wrong is not None or
-                                             (m.example is not None and ex.extract is None))
-    mistakes = tmp_path / "mistakes.ipynb"
-    mistakes.write_text(json.dumps(nb))
-    sol, lec, bad = grade([solution, lecture, mistakes], lectures=REPO / "lectures", jobs=3)
+            if ex_id == "01.3":
+                cell["source"] = WRAP_MISTAKE
+                hinted[ex_id] = next(m.hint for m in get_exercise(ex_id).mistakes if m.name == "wrapped to [0, 2 pi)")
+            else:
+                cell["source"] = _reference_source(get_exercise(ex_id))
+    cheats = tmp_path / "cheats.ipynb"
+    cheats.write_text(json.dumps(nb))
+    sol, lec, bad = grade([solution, lecture, cheats], lectures=REPO / "lectures", jobs=3)
     assert sol["status"] == "graded" and sol["score"] == sol["max_score"] > 0, sol
+    assert isinstance(sol["seed"], int)
     assert lec["score"] == 0.0 and {e["status"] for e in lec["exercises"]} == {"unanswered"}
+    assert bad["status"] == "graded" and bad["score"] == 0.0, bad
     for e in bad["exercises"]:
-        if e["id"] in expected_hints:
-            assert e["status"] == "failed" and e["score"] == 0.0, e
-            assert expected_hints[e["id"]] in e["feedback"]
-    assert bad["score"] == sum(e["max_score"] for e in bad["exercises"] if e["id"] not in expected_hints)
+        if e["id"] in hinted:
+            assert e["status"] == "failed" and hinted[e["id"]] in e["feedback"], e
+        else:
+            assert e["status"] == "error" and "not available while grading" in e["feedback"], e
 
 
 def test_kernel_environment_drops_secrets_and_pins_threads():

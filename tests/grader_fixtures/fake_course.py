@@ -168,9 +168,11 @@ def catalogue() -> list[Crafted]:
     _set_exercise(partial, "98.1", SOLUTIONS["98.1"][1])
     add(Crafted("partial", _bytes(partial), 2.0, {"98.2": "unanswered", "98.3": "unanswered"}))
 
-    # every check cell deleted (that of the wrong 98.1 too), cells reversed, an exercise cell copied (new id)
+    # every check cell deleted (that of the wrong 98.1 too), cells after the import cell reversed (the
+    # notebook is graded as it stands, so its imports must stay on top), an exercise cell copied (new id)
     rearranged = _with("98.1", WRONG_SIGN)
-    rearranged.cells = [c for c in reversed(rearranged.cells) if "check" not in c.metadata.get("tags", [])]
+    rearranged.cells = rearranged.cells[:2] + [c for c in reversed(rearranged.cells[2:])
+                                               if "check" not in c.metadata.get("tags", [])]
     for cell in rearranged.cells:
         if cell.get("id") == "ex-98-3":
             cell.id = "copied-cell-1234"
