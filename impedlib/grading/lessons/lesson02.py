@@ -6,15 +6,20 @@ Exercises
      tau = g(q) - Kp e - Kd qd with e = wrap(q - q_d).
 02.2 (2 points) ``v_cl(arm, q, qd, q_d, Kp)``: the closed-loop Lyapunov function
      V_CL = 1/2 qd^T M(q) qd + 1/2 e^T Kp e (docs/conventions.md).
-02.4 (2 points) ``steady_error_pd(m, c, Kp, q_d, g=9.81)``: the steady error of a pendulum under PD control
-     WITHOUT gravity compensation, the root of Kp e + m g c cos(q_d + e) = 0.
 02.3 (2 points) ``v_cl_largest_rise(arm, traj, q_d, Kp)``: the largest rise of V_CL along a simulated
      trajectory, max over j of V_CL(t_j) - min_{i <= j} V_CL(t_i) (J; 0 when V_CL never rises): the
      numerical Lyapunov check of a closed loop.
+02.4 (2 points) ``steady_error_pd(m, c, Kp, q_d, g=9.81)``: the steady error of a pendulum under PD control
+     WITHOUT gravity compensation, the root of Kp e + m g c cos(q_d + e) = 0.
+
+Gains are (n, n) matrices (issue 14: the exercises do not ask for gain-form conversion; the library still
+accepts every form). The cases cover n = 1 (the lesson's pendulum), 2 and 3 with diagonal and full gains;
+``random_cases`` draws fresh arms of 1 to 4 links for the grade.
 
 References: :class:`impedlib.controllers.PDGravity` (02.1), :func:`impedlib.energy.pd_gravity_lyapunov`
 (02.2, 02.3), and a bracketed root find of the equilibrium condition (02.4). The 02.3 cases are short
-simulations built here (PD + g, plain PD, a push, a start beyond pi, a full Kp across the seam).
+simulations built here (PD + g, plain PD, a push, a start beyond pi, a full Kp across the seam, a pendulum,
+a 3-link arm).
 """
 
 from __future__ import annotations
