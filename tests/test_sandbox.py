@@ -531,8 +531,15 @@ def test_user_fallback_when_namespaces_are_forbidden(tmp_path, monkeypatch):
         sandbox.namespaces_work.cache_clear()
 
 
+@pytest.fixture
+def lesson98(monkeypatch):
+    """Lesson 98 importable here (building a bundle reads its spec) and in subprocesses."""
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(fc.SITE), str(REPO)]))
+    runpy.run_path(str(fc.SITE / "sitecustomize.py"))
+
+
 @needs_sandbox
-def test_gradescope_bundle_uses_the_sandbox(tmp_path):
+def test_gradescope_bundle_uses_the_sandbox(tmp_path, lesson98):
     import zipfile
 
     from impedlib.grading.gradescope import build_bundle, setup_script
