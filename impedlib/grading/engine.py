@@ -381,7 +381,7 @@ def judge(exercise_id: str | Exercise, collected: Any, *, cases: Sequence[Case] 
         lines.append(f"expected: {e_txt.replace(chr(10), pad)}{_units_after(ex, expected)}")
         lines.append(f"got:      {g_txt.replace(chr(10), pad)}{_units_after(ex, got)}")
         lines.append(first_bad["info"].message)
-        if got is None and expected is not None:
+        if got is None and expected is not None and first_bad["mistake"] is None:  # a mistake's hint says more
             lines.append("your function returned None: did you forget `return`?" if ex.kind == "function"
                          else "the value is None: assign the result of your computation to "
                               f"{ex.answer_name}")
