@@ -20,8 +20,9 @@ joint positions ``P_1 = 0, P_{k+1} = P_k + L_k e_k``; the Jacobian of a point ca
 ``J[:, k] = z x (p - P_k)`` for the joints k <= i; ``M`` as the sum over the links of ``m_i Jv_i^T Jv_i +
 I_i Jw_i^T Jw_i``; ``C`` from the Christoffel symbols of ``M``; ``g = dV/dq``; forward dynamics by solving the
 equations of motion. These follow K. M. Lynch and F. C. Park, *Modern Robotics*, Cambridge University Press,
-2017, ch. 8 (8.1: Lagrangian formulation, mass matrix from the link Jacobians) and M. W. Spong, S.
-Hutchinson and M. Vidyasagar, *Robot Modeling and Control*, Wiley, 2006, ch. 7 (Christoffel symbols).
+2017 (ch. 5: Jacobians; sec. 8.1: Lagrangian dynamics, the mass matrix from the link Jacobians) and M. W.
+Spong, S. Hutchinson and M. Vidyasagar, *Robot Modeling and Control*, Wiley, 2006 (ch. 7: Christoffel
+symbols, skew-symmetry of ``Mdot - 2 C``).
 
 :class:`PlanarArm` is the public API. Its methods validate their arguments and then run fast kernels that
 compute the same numbers by O(n) recursions: ``_scalar`` (plain floats for one state, unrolled two-link
@@ -59,8 +60,11 @@ __all__ = ["PlanarArm"]
 # One state (q, qd of shape (n,)), plain numpy, loops over the links: the definitions the kernels must match.
 
 def reference_frames(arm, q):
-    """Link directions ``e_i`` (n, 2), joint positions ``P_1..P_n`` and the tip ``P_{n+1}`` (n + 1, 2), and
-    the centres of mass ``p_ci = P_i + c_i e_i`` (n, 2), for one configuration ``q`` (rad)."""
+    """Link directions, joint positions and centres of mass of one configuration ``q`` (rad).
+
+    Returns ``e`` (n, 2) with ``e_i = (cos phi_i, sin phi_i)``; ``P`` (n + 1, 2) with ``P_1 = 0`` (the base),
+    ``P_{i+1} = P_i + L_i e_i`` and ``P_{n+1}`` the tip; ``pc`` (n, 2) with ``p_ci = P_i + c_i e_i`` (m).
+    """
     phi = np.cumsum(q)
     e = np.stack([np.cos(phi), np.sin(phi)], axis=-1)
     P = np.zeros((arm.n + 1, 2))
@@ -71,8 +75,11 @@ def reference_frames(arm, q):
 
 
 def reference_point_jacobian(P, point, link):
-    """Jacobian (2, n) of a point carried by link ``link`` (0-based): column k is ``z x (point - P_k)`` for the
-    joints k <= link that move it, zero for the joints beyond (Lynch and Park 2017, sec. 5.1)."""
+    """Jacobian (2, n) of a point carried by link ``link`` (0-based), in m/rad.
+
+    Column k is ``z x (point - P_k)`` for the joints k <= link that move the point, zero for the joints
+    beyond it (Lynch and Park 2017, ch. 5).
+    """
     n = P.shape[0] - 1
     J = np.zeros((2, n))
     for k in range(link + 1):
@@ -88,8 +95,11 @@ def reference_jacobian(arm, q):
 
 
 def reference_jacobian_dot(arm, q, qd):
-    """``Jdot = sum_k dJ/dq_k qd_k`` with ``dJ[:, j]/dq_k = -(p_tip - P_max(j, k))`` (the planar Hessian of a
-    point: d/dq_k of ``z x (p - P_j)`` is ``z x z x (p - P_max(j, k)) = -(p - P_max(j, k))``)."""
+    """``Jdot = sum_k dJ/dq_k qd_k`` (m/(rad s)), shape (2, n).
+
+    The planar Hessian of a point: d/dq_k of ``z x (p - P_j)`` is ``z x z x (p - P_max(j, k)) =
+    -(p - P_max(j, k))``, so ``dJ[:, j]/dq_k = -(p_tip - P_max(j, k))``.
+    """
     _, P, _ = reference_frames(arm, q)
     n = arm.n
     Jdot = np.zeros((2, n))
@@ -100,8 +110,12 @@ def reference_jacobian_dot(arm, q, qd):
 
 
 def reference_mass_matrix(arm, q):
-    """``M = sum_i (m_i Jv_i^T Jv_i + I_i Jw_i^T Jw_i)``, ``Jv_i`` the Jacobian of centre of mass i and
-    ``Jw_i = [1 ... 1 0 ... 0]`` (i ones) its angular-velocity row (Lynch and Park 2017, sec. 8.1.3)."""
+    """``M = sum_i (m_i Jv_i^T Jv_i + I_i Jw_i^T Jw_i)`` (kg m^2), shape (n, n).
+
+    ``Jv_i`` is the Jacobian of centre of mass i and ``Jw_i = [1 ... 1 0 ... 0]`` (i ones) its
+    angular-velocity row: ``qd^T M qd / 2`` is then the sum of the links' kinetic energies (Lynch and Park
+    2017, sec. 8.1).
+    """
     _, P, pc = reference_frames(arm, q)
     n = arm.n
     M = np.zeros((n, n))
@@ -113,8 +127,11 @@ def reference_mass_matrix(arm, q):
 
 
 def reference_mass_matrix_derivatives(arm, q):
-    """``dM/dq_k = sum_i m_i (dJv_i/dq_k^T Jv_i + Jv_i^T dJv_i/dq_k)`` (``Jw_i`` is constant), with
-    ``dJv_i[:, j]/dq_k = -(p_ci - P_max(j, k))`` for j, k <= i; shape (n, n, n), last index k."""
+    """``dM/dq_k`` (kg m^2/rad), shape (n, n, n), last index k.
+
+    ``dM/dq_k = sum_i m_i (dJv_i/dq_k^T Jv_i + Jv_i^T dJv_i/dq_k)`` (``Jw_i`` is constant), with
+    ``dJv_i[:, j]/dq_k = -(p_ci - P_max(j, k))`` for j, k <= i (see :func:`reference_jacobian_dot`).
+    """
     _, P, pc = reference_frames(arm, q)
     n = arm.n
     dM = np.zeros((n, n, n))
@@ -129,15 +146,18 @@ def reference_mass_matrix_derivatives(arm, q):
 
 
 def reference_coriolis_matrix(arm, q, qd):
-    """Christoffel form ``C_ij = sum_k 1/2 (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) qd_k`` (Spong et al. 2006,
-    sec. 7.3), the one with ``Mdot - 2 C`` skew-symmetric."""
+    """Coriolis matrix from the Christoffel symbols of M (N m s/rad), shape (n, n).
+
+    ``C_ij = sum_k 1/2 (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) qd_k`` (Spong, Hutchinson and Vidyasagar 2006,
+    ch. 7): the C with ``Mdot - 2 C`` skew-symmetric.
+    """
     dM = reference_mass_matrix_derivatives(arm, q)
     return 0.5 * (np.einsum("ijk,k->ij", dM, qd) + np.einsum("ikj,k->ij", dM, qd)
                   - np.einsum("jki,k->ij", dM, qd))
 
 
 def reference_gravity(arm, q):
-    """``g = dV/dq = sum_i Jv_i^T (0, m_i gravity)`` for ``V = gravity sum_i m_i y_ci``."""
+    """Gravity torques ``g = dV/dq = sum_i Jv_i^T (0, m_i gravity)`` (N m) for ``V = gravity sum_i m_i y_ci``."""
     _, P, pc = reference_frames(arm, q)
     g = np.zeros(arm.n)
     for i in range(arm.n):
@@ -146,7 +166,7 @@ def reference_gravity(arm, q):
 
 
 def reference_forward_dynamics(arm, q, qd, tau, f_int=None):
-    """``qdd = M^-1 (tau + J^T f_int - C qd - B qd - g)`` by a linear solve."""
+    """Joint accelerations ``qdd = M^-1 (tau + J^T f_int - C qd - B qd - g)`` (rad/s^2), by a linear solve."""
     f = np.zeros(2) if f_int is None else np.asarray(f_int, dtype=float)
     rhs = (tau + reference_jacobian(arm, q).T @ f - reference_coriolis_matrix(arm, q, qd) @ qd
            - arm.damping * qd - reference_gravity(arm, q))
@@ -154,7 +174,7 @@ def reference_forward_dynamics(arm, q, qd, tau, f_int=None):
 
 
 def reference_inverse_dynamics(arm, q, qd, qdd, f_int=None):
-    """``tau = M qdd + C qd + B qd + g - J^T f_int``."""
+    """Joint torques ``tau = M qdd + C qd + B qd + g - J^T f_int`` (N m)."""
     f = np.zeros(2) if f_int is None else np.asarray(f_int, dtype=float)
     return (reference_mass_matrix(arm, q) @ qdd + reference_coriolis_matrix(arm, q, qd) @ qd
             + arm.damping * qd + reference_gravity(arm, q) - reference_jacobian(arm, q).T @ f)
@@ -458,7 +478,7 @@ class PlanarArm:
         array([[3., 1.],
                [1., 1.]])
         """
-        # fast kernels: _scalar.mass_matrix / _batch.mass_matrix (CRBA)
+        # fast kernels: _scalar.mass_matrix(2) / _batch.mass_matrix (composite rigid bodies)
         return self._single_or_batch(q, self._mass_matrix_unchecked,
                                      lambda b: _batch.mass_matrix(self._p, *_batch.trig(b)))
 
@@ -485,7 +505,7 @@ class PlanarArm:
         array([[-2., -1.],
                [-1.,  0.]])
         """
-        return _batch.dmass(self._p, *_batch.trig(self._q(q)))
+        return _batch.dmass(self._p, *_batch.trig(self._q(q)))          # fast kernel: _batch.dmass
 
     def mass_matrix_dot(self, q, qd) -> np.ndarray:
         """Time derivative of the mass matrix, ``Mdot = sum_k dM/dq_k qd_k`` (kg m^2/s), shape (..., n, n).
@@ -544,6 +564,7 @@ class PlanarArm:
                [ 1.,  0.]])
         """
         q, qd = self._states(q, qd)
+        # fast kernel: _batch.coriolis_matrix (Christoffel symbols, one dM/dq_k slice at a time)
         return _batch.coriolis_matrix(self._p, *_batch.trig(q), qd)
 
     def coriolis(self, q, qd) -> np.ndarray:
@@ -573,6 +594,7 @@ class PlanarArm:
         >>> arm.coriolis([0.0, np.pi / 2], [1.0, 0.0]).round(12)
         array([-0.,  1.])
         """
+        # fast kernels: _scalar.coriolis(2) for one state, _batch.rnea (Newton-Euler) for a batch
         lq = fast_vector(q, self.n)
         lqd = fast_vector(qd, self.n)
         if lq is not None and lqd is not None:
@@ -606,6 +628,7 @@ class PlanarArm:
         >>> PlanarArm.point_masses([1.0, 1.0], [1.0, 1.0], gravity=10.0).gravity([0.0, 0.0])
         array([30., 10.])
         """
+        # fast kernels: _scalar.gravity(2) / _batch.gravity
         return self._single_or_batch(q, self._gravity_unchecked, lambda b: _batch.gravity(self._p, b))
 
     def friction(self, qd) -> np.ndarray:
@@ -662,6 +685,7 @@ class PlanarArm:
         arrays, _ = broadcast_states(arrays, ("q", "qd", "qdd", "f_int"))
         q, qd, qdd = arrays[:3]
         c, s = _batch.trig(q)
+        # fast kernels: _batch.rnea (recursive Newton-Euler) and _batch.jt_f (J^T f without forming J)
         tau = _batch.rnea(self._p, c, s, qd, qdd, self.gravity_accel) + self.damping * qd
         if f_int is not None:
             tau = tau - _batch.jt_f(self._p, c, s, arrays[3])
@@ -702,6 +726,8 @@ class PlanarArm:
         >>> arm.forward_dynamics([[0.0, 0.0]] * 3, [0.0, 0.0], [0.0, 0.0]).shape
         (3, 2)
         """
+        # fast kernels: _scalar.forward_dynamics (ABA, unrolled for n = 2) for one state,
+        # _batch.forward_dynamics (M and a solve, or ABA for large batches) for a batch
         n = self.n
         if n <= _scalar.FD_MAX_N:
             lq = fast_vector(q, n)
@@ -765,6 +791,7 @@ class PlanarArm:
         >>> PlanarArm.uniform_rods(2).end_effector([np.pi / 2, -np.pi / 2]).round(12)
         array([1., 1.])
         """
+        # fast kernels: _scalar.end_effector / _batch.end_effector
         return self._single_or_batch(q, self._end_effector_unchecked,
                                      lambda b: _batch.end_effector(self._p, *_batch.trig(b)))
 
@@ -797,6 +824,7 @@ class PlanarArm:
         array([[-0., -0.],
                [ 2.,  1.]])
         """
+        # fast kernels: _scalar.jacobian(2) / _batch.jacobian
         return self._single_or_batch(q, self._jacobian_unchecked,
                                      lambda b: _batch.jacobian(self._p, *_batch.trig(b)))
 
@@ -830,6 +858,7 @@ class PlanarArm:
         array([[-2., -1.],
                [ 0.,  0.]])
         """
+        # fast kernels: _scalar.jacobian_dot / _batch.jacobian_dot
         lq = fast_vector(q, self.n)
         lqd = fast_vector(qd, self.n)
         if lq is not None and lqd is not None:
@@ -855,6 +884,7 @@ class PlanarArm:
         array([0., 2.])
         """
         q, qd = self._states(q, qd)
+        # fast kernel: _batch.end_effector_velocity
         return _batch.end_effector_velocity(self._p, *_batch.trig(q), qd)
 
     # ------------------------------------------------------------------ energy
