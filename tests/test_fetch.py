@@ -3,18 +3,26 @@
 from __future__ import annotations
 
 import json
+import platform
 import shutil
 
 import pytest
 
 from impedlib.course import fetch as fetch_mod
 from impedlib.course.cli import main as cli_main
-from impedlib.course.fetch import MANIFEST, fetch, sha256
+from impedlib.course.fetch import MANIFEST, fetch, localise, sha256
 from impedlib.course.lab import lesson_folder
 from impedlib.course.layout import CourseError, lesson_notebooks, lessons_dir
 from impedlib.errors import ImpedlibError, ParameterError
 
 SHIPPED = lesson_notebooks(lessons_dir())
+
+
+def _release(path):
+    """A new version of a shipped lesson (a change in its content)."""
+    nb = json.loads(path.read_text())
+    nb["metadata"]["impedlib"]["release"] = nb["metadata"]["impedlib"].get("release", 0) + 1
+    path.write_text(json.dumps(nb))
 
 
 @pytest.fixture
@@ -38,9 +46,9 @@ def test_first_fetch_copies_every_lesson_and_writes_the_manifest(tmp_path):
     report = fetch(dest)
     assert report.added == [p.name for p in SHIPPED] and not report.updated and not report.beside
     for path in SHIPPED:
-        assert (dest / path.name).read_bytes() == path.read_bytes()
+        assert (dest / path.name).read_bytes() == localise(path.read_bytes())
     manifest = json.loads((dest / MANIFEST).read_text())
-    assert manifest["lessons"][SHIPPED[0].name]["sha256"] == sha256(SHIPPED[0].read_bytes())
+    assert manifest["lessons"][SHIPPED[0].name]["sha256"] == sha256((dest / SHIPPED[0].name).read_bytes())
     again = fetch(dest)
     assert again.unchanged == report.added and not again.added and not again.updated
 
@@ -55,13 +63,13 @@ def test_a_changed_lesson_is_kept_and_the_new_version_lands_beside_it(tmp_path, 
     assert same.yours == [first] and not same.beside and not list(dest.glob("*.new*.ipynb"))
     # a new release changes both lessons
     for name in (first, second):
-        (source / name).write_bytes((source / name).read_bytes() + b"\n")
+        _release(source / name)
     report = fetch(dest, source=source)
     new_name = first.replace(".ipynb", ".new.ipynb")
     assert report.beside == {first: new_name} and report.updated == [second]
     assert (dest / first).read_bytes() == mine                      # the student's work is untouched
-    assert (dest / new_name).read_bytes() == (source / first).read_bytes()
-    assert (dest / second).read_bytes() == (source / second).read_bytes()  # untouched: updated in place
+    assert (dest / new_name).read_bytes() == localise((source / first).read_bytes())
+    assert (dest / second).read_bytes() == localise((source / second).read_bytes())  # untouched: updated
     assert "you changed it" in report.summary() and new_name in report.summary()
     # fetching again writes nothing more
     again = fetch(dest, source=source)
@@ -76,7 +84,7 @@ def test_an_existing_new_file_of_the_student_is_never_clobbered(tmp_path, source
     (dest / first).write_text("{}")  # changed
     taken = dest / first.replace(".ipynb", ".new.ipynb")
     taken.write_text("the student's own notes")
-    (source / first).write_bytes((source / first).read_bytes() + b"\n")
+    _release(source / first)
     report = fetch(dest, source=source)
     assert report.beside == {first: first.replace(".ipynb", ".new-2.ipynb")}
     assert taken.read_text() == "the student's own notes"
@@ -98,6 +106,17 @@ def test_a_new_lesson_in_a_release_is_added(tmp_path, source):
     shutil.copy(extra, source / extra.name)
     report = fetch(dest, source=source)
     assert report.added == [extra.name] and len(report.unchanged) == 2
+
+
+def test_fetched_lessons_name_this_python_so_jupyterlab_does_not_mark_them_unsaved(tmp_path):
+    fetch(tmp_path)
+    shipped = json.loads(SHIPPED[0].read_text())
+    fetched = json.loads((tmp_path / SHIPPED[0].name).read_text())
+    assert "version" not in shipped["metadata"]["language_info"]  # lectures do not depend on who built them
+    assert fetched["metadata"]["language_info"]["version"] == platform.python_version()
+    fetched["metadata"]["language_info"].pop("version")
+    assert fetched == shipped  # nothing else changes
+    assert localise(b"not json") == b"not json"
 
 
 def test_bad_folders_are_clear_errors(tmp_path):
@@ -143,7 +162,7 @@ def test_manifest_that_is_not_json_is_ignored_safely(tmp_path, source):
     fetch(dest, source=source)
     (dest / MANIFEST).write_text("not json")
     first = lesson_notebooks(source)[0].name
-    (source / first).write_bytes((source / first).read_bytes() + b"\n")
+    _release(source / first)
     report = fetch(dest, source=source)  # without the manifest nothing is known to be untouched
     assert first in report.beside
     assert fetch_mod._read_manifest(dest)  # rewritten

@@ -1,8 +1,10 @@
 """``impedlib fetch``: copy the lessons this impedlib ships into a student's folder, never losing their work.
 
 The student notebooks travel inside the package (:func:`impedlib.course.layout.lessons_dir`). ``fetch``
-copies them into a folder and keeps a small manifest there (``.impedlib-lessons.json``: the SHA-256 of
-each lesson as it was fetched). Run again, after ``pip install -U impedlib``, it
+copies them into a folder (with the Python version of this interpreter in ``language_info``, so that
+JupyterLab does not open them as "unsaved": :func:`localise`) and keeps a small manifest there
+(``.impedlib-lessons.json``: the SHA-256 of each lesson as it was fetched). Run again, after
+``pip install -U impedlib``, it
 
 - adds the lessons the folder does not have yet;
 - updates a lesson the student has not changed since it was fetched (its hash is the manifest's);
@@ -23,6 +25,7 @@ import datetime as _dt
 import hashlib
 import json
 import os
+import platform
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,7 +34,7 @@ from .. import __version__
 from ..errors import ParameterError
 from .layout import CourseError, lesson_notebooks, lessons_dir
 
-__all__ = ["MANIFEST", "FetchReport", "fetch", "sha256", "add_arguments", "run"]
+__all__ = ["MANIFEST", "FetchReport", "fetch", "localise", "sha256", "add_arguments", "run"]
 
 MANIFEST = ".impedlib-lessons.json"
 _MANIFEST_FORMAT = 1
@@ -99,6 +102,43 @@ class FetchReport:
         for name, new in self.already_beside.items():
             lines.append(f"  {name}: you changed it; the new version is already in {new}")
         return "\n".join(lines)
+
+
+def localise(data: bytes, python_version: str | None = None) -> bytes:
+    """A lesson's bytes with ``metadata.language_info.version`` set to this Python's version.
+
+    JupyterLab writes the kernel's ``language_info`` into a notebook it opens; when the version differs
+    from the stored one, the notebook opens as "unsaved". ``lectures/`` carry no version (they are built
+    on the instructor's Python), so ``fetch`` writes the version of the Python ``impedlib`` runs on, the
+    one ``impedlib lab``'s kernel uses. Bytes that are not a JSON notebook come back unchanged.
+
+    Parameters
+    ----------
+    data : bytes
+        The notebook file.
+    python_version : str, optional
+        Default: ``platform.python_version()``.
+
+    Returns
+    -------
+    bytes
+
+    Examples
+    --------
+    >>> localise(b'{"metadata": {"language_info": {"name": "python"}}}', "3.11.7")
+    b'{\n "metadata": {\n  "language_info": {\n   "name": "python",\n   "version": "3.11.7"\n  }\n }\n}\n'
+    """
+    try:
+        nb = json.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError):
+        return data
+    meta = nb.get("metadata") if isinstance(nb, dict) else None
+    info = meta.get("language_info") if isinstance(meta, dict) else None
+    if not isinstance(info, dict) or info.get("name") != "python":
+        return data
+    info["version"] = python_version or platform.python_version()
+    # nbformat's own layout (indent 1, sorted keys, UTF-8, newline at the end)
+    return (json.dumps(nb, indent=1, sort_keys=True, ensure_ascii=False) + "\n").encode("utf-8")
 
 
 def _read_manifest(folder: Path) -> dict:
@@ -175,7 +215,7 @@ def fetch(folder: str | os.PathLike = ".", *, source: str | os.PathLike | None =
     now = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     for path in lessons:
         name = path.name
-        data = path.read_bytes()
+        data = localise(path.read_bytes())
         digest = sha256(data)
         target = folder / name
         if not target.exists():
