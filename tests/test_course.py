@@ -10,8 +10,8 @@ import pytest
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook, new_output
 
 from impedlib.course import build as course
-from impedlib.course.cli import main as cli_main
 from impedlib.course.build import CourseError
+from impedlib.course.cli import main as cli_main
 from impedlib.grading import Case, Exercise, register_lesson, unregister_lesson
 
 
