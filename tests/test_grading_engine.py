@@ -10,6 +10,7 @@ import pytest
 
 from impedlib.grading import (
     Case,
+    CaseOutcome,
     Compare,
     Exercise,
     Mistake,
@@ -802,3 +803,120 @@ def test_mistake_contradicted_by_another_failing_case_is_not_shown():
     res = judge(ex, collect(ex, lambda a, b: 2 * b))
     assert res.status == "failed" and res.mistake is None and "hint:" not in res.feedback
     assert judge(ex, collect(ex, lambda a, b: a + b)).mistake == "forgot the 2"
+
+
+# --------------------------------------------------------------------------------------------------------
+# hidden cases, shortcuts, copies of inputs, outcome dataclasses (issues 9 and 11)
+# --------------------------------------------------------------------------------------------------------
+
+
+def _real_function_exercises():
+    out = []
+    for lesson in all_lessons():
+        if lesson in ("97", "98", "99"):
+            continue
+        out += [ex for ex in lesson_exercises(lesson) if ex.kind == "function"]
+    return out
+
+
+REAL_FUNCTIONS = _real_function_exercises()
+
+
+@pytest.mark.parametrize("ex", REAL_FUNCTIONS, ids=[e.id for e in REAL_FUNCTIONS])
+def test_every_function_exercise_draws_fresh_hidden_cases(ex):
+    """The grade adds cases the student never saw: each function exercise has a random_cases generator,
+    its cases are named "hidden: ...", the reference passes them, and the seed decides them."""
+    assert ex.random_cases is not None, f"{ex.id} has no random_cases generator"
+    fixed = ex.build_cases()
+    a, b, a_again = ex.grading_cases(11), ex.grading_cases(12), ex.grading_cases(11)
+    hidden = a[len(fixed):]
+    assert hidden and all(c.name.startswith("hidden: ") for c in hidden)
+    assert json.dumps(collect(ex, ex.reference, cases=a)) == json.dumps(collect(ex, ex.reference, cases=a_again))
+    assert json.dumps(collect(ex, ex.reference, cases=a)) != json.dumps(collect(ex, ex.reference, cases=b))
+    assert judge(ex, collect(ex, ex.reference, cases=a), cases=a).status == "passed"
+
+
+def _same_inputs(c: Case, args: tuple, kwargs: dict) -> bool:
+    try:
+        return json.dumps(encode(list(c.args) + [c.kwargs]), sort_keys=True) == \
+            json.dumps(encode(list(args) + [kwargs]), sort_keys=True)
+    except TypeError:   # an impedlib object among the inputs: compare their reprs
+        return repr(c.args) == repr(args) and repr(c.kwargs) == repr(kwargs)
+
+
+@pytest.mark.parametrize("ex", REAL_FUNCTIONS, ids=[e.id for e in REAL_FUNCTIONS])
+def test_a_lookup_table_of_checks_cases_earns_nothing(ex):
+    """An answer that only knows the outputs check showed passes check and fails the grade's cases."""
+    fixed = ex.build_cases()
+
+    def table(*args, **kwargs):
+        for c in fixed:
+            if _same_inputs(c, args, kwargs):
+                return ex.reference(*c.args, **c.kwargs)
+        raise KeyError("not in my table")
+
+    assert judge(ex, collect(ex, table)).status == "passed"
+    cases = ex.grading_cases(2024)
+    assert judge(ex, collect(ex, table, cases=cases), cases=cases).status != "passed"
+
+
+def test_hidden_cases_follow_the_fixed_ones_and_are_validated():
+    ex = _ex(random_cases=lambda rng: [Case("r", args=(float(rng.uniform()),))])
+    names = [c.name for c in ex.grading_cases(3)]
+    assert names == [c.name for c in ex.build_cases()] + ["hidden: r"]
+    with pytest.raises(SpecError, match="random_cases must return"):
+        _ex(random_cases=lambda rng: []).grading_cases(0)
+    with pytest.raises(SpecError, match="random_cases must be callable"):
+        _ex(random_cases=[Case("r", args=(1.0,))])
+    with pytest.raises(SpecError, match="no random_cases"):
+        Exercise(id="99.8", title="v", points=1, answer_name="v", kind="value", reference=lambda: 1.0,
+                 random_cases=lambda rng: [])
+    with pytest.raises(SpecError, match="seed"):
+        ex.grading_cases(-1)
+
+
+def test_shortcuts_and_extract_are_validated():
+    assert _ex(shortcuts=["PDGravity"]).shortcuts == ("PDGravity",)
+    with pytest.raises(SpecError, match="shortcuts"):
+        _ex(shortcuts=("not a name!",))
+    with pytest.raises(SpecError, match="extractors"):
+        _ex(extract="no_such_extractor")
+    assert _ex(extract="tf_response").extractor_name == "tf_response"
+    assert _ex(extract=lambda out: out).extractor_name is None
+
+
+def test_result_cases_are_dataclasses(lesson99):
+    res = judge("99.1", collect("99.1", lambda x, k: 3.0 * np.ones_like(np.asarray(x, dtype=float))))
+    assert all(isinstance(c, CaseOutcome) for c in res.cases)
+    assert res.to_dict()["cases"][0] == {"name": res.cases[0].name, "status": "failed",
+                                         "message": res.cases[0].message}
+
+
+def test_modified_input_is_named_and_outputs_still_judged(lesson99, capsys):
+    def mutating(x, k):
+        x = np.asarray(x)
+        x *= -k            # in place on the caller's array (x is already a float array)
+        return x
+
+    collected = collect("99.1", mutating)
+    assert any(c.get("modified") == ["x"] for c in collected["cases"])
+    res = judge("99.1", collected)
+    assert res.warnings and "`x`" in res.warnings[0]
+    assert res.status in ("passed", "failed")   # judged on its outputs, not refused
+    assert res.feedback.splitlines()[-1].startswith("warning: your function modified its argument `x`")
+
+
+def test_forged_modified_names_are_bounded(lesson99):
+    good = collect("99.1", spring_force)
+    good["cases"][0]["modified"] = ["x" * 5000, "<script>", 3, "k"]
+    res = judge("99.1", good)
+    assert res.warnings == [w for w in res.warnings if "`k`" in w and "<script>" not in w and "xxxxx" not in w]
+
+
+def test_one_number_format_in_feedback():
+    """The array lines and the 'differs' line show a failing entry the same way."""
+    ex = Exercise(id="99.9", title="zero", points=1, answer_name="z", kind="value",
+                  reference=lambda: np.array([0.0, 2.0]), compare=Compare(rtol=0.0, atol=1e-16))
+    res = judge(ex, collect(ex, np.array([3.553e-15, 2.0])))
+    got_line = next(line for line in res.feedback.splitlines() if line.startswith("got:"))
+    assert "3.553e-15" in got_line and "got 3.553e-15" in res.feedback
