@@ -4,7 +4,8 @@ Geometry of every exercise (1-D): the wall fills x > x_w (outward normal along -
 k_w d when the penetration d = x - x_w is positive. The controller is a spring K (and damper B) towards a
 target x_d = x_w + offset; offset > 0 puts the target inside the wall. f_int is the force of the wall ON
 the robot (negative: along -x). The references are closed forms derived here from the static balance
-K (x - x_d) = f_int = -k_w d.
+K (x - x_d) = f_int = -k_w d (08.1, and 08.2 solved for K), and, for 08.3, from the contact dynamics
+m x'' + (B + b_w) x' + (K + k_w) x = const of a wall with damping b_w.
 """
 
 from __future__ import annotations

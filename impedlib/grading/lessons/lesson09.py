@@ -3,8 +3,9 @@
 Conventions (docs/conventions.md): planar arm in the vertical x-y plane, gravity along -y, joint 1 from +x,
 relative joint angles; ``x = f(q)`` is the tip position, ``x' = J q'``, ``tau = J^T F``. The arms in the
 cases have no joint friction. References are built from :class:`impedlib.dynamics.PlanarArm`'s model
-functions (gravity, Jacobian, mass matrix). Cases with n = 2 come first (the wrong laws still run there
-and are recognised); a 3-link arm (J is 2 x 3) follows, where shapes expose a transposed Jacobian.
+functions (gravity, Jacobian, its derivative, mass matrix). Cases with n = 2 come first (the wrong laws
+still run there and are recognised); 3- and 4-link arms (J is 2 x n) follow, where shapes expose a
+transposed Jacobian and code written for two joints fails.
 """
 
 from __future__ import annotations
@@ -169,13 +170,13 @@ EX1 = Exercise(
                      "the target.",
                 wrong=_w_sign_error),
         Mistake(name="task gains used as joint gains",
-                hint="K and D act in task space (N/m, N s/m): compute the task force F = -K x~ - D x' with "
-                     "x' = J q', then map it with J^T. Applying K to the task error directly as a joint "
-                     "torque mixes units and directions.",
+                hint="K and D act in task space (N/m, N s/m): they make a force at the tip, which reaches the "
+                     "joints only through the map of section 3. Applying K to the task error directly as a "
+                     "joint torque mixes units and directions.",
                 wrong=_w_joint_gains),
         Mistake(name="joint-space damping",
-                hint="D is a task-space damping: damp the tip velocity x' = J q' and map with J^T "
-                     "(-J^T D J q'), not the joint velocities directly.",
+                hint="D is a task-space damping (N s/m): it acts on the tip's velocity, not on the joint "
+                     "velocities. Convert the joint velocities to the tip's first (section 3).",
                 wrong=_w_joint_damping),
         Mistake(name="sign of the damping",
                 hint="A damper resists motion: its force on the tip opposes the tip velocity x' = J q'. "
