@@ -65,7 +65,7 @@ def _w_no_contact_check(K, k_w, offset):
 
 EX1 = Exercise(
     id="08.1",
-    title="Steady contact force against a stiff wall (springs in series)",
+    title="Steady contact force against a stiff wall",
     points=2,
     answer_name="steady_contact_force",
     kind="function",
