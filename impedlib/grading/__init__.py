@@ -27,7 +27,6 @@ Examples
 from __future__ import annotations
 
 from . import registry
-from . import registry as _registry  # noqa: F401 - the old private path, still imported by the course tooling
 from ._encode import decode, encode
 from .compare import (
     Compare,

@@ -1,4 +1,4 @@
-"""JSON-able encoding of answer outputs (private; used by :mod:`impedlib.grading.spec`).
+"""JSON-able encoding of answer outputs (private; used by the grading engine and the kernel-side collector).
 
 The student's kernel encodes what an answer returned; the trusted grader decodes it. The encoding is
 plain JSON (no NaN tokens), exact for float64 (Python writes floats with ``repr``, which round-trips),

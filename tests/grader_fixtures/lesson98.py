@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from impedlib.grading.spec import Case, Compare, Exercise, Mistake, scaled
+from impedlib.grading import Case, Compare, Exercise, Mistake, scaled
 
 EXERCISES = [
     Exercise(
