@@ -1,7 +1,8 @@
 """A lecture notebook in a real JupyterLab, driven by a real browser (Debian's chromium + Playwright).
 
 The test starts ``jupyter lab`` on 127.0.0.1 (random port, its own token, its own config, runtime and
-settings folders) in a temporary copy of lectures/, opens one lecture that has a widget, runs every
+settings folders) in a folder the lessons were fetched into (``impedlib fetch``), opens one lecture that
+has a widget, checks that it does not open as "unsaved" once its kernel is up, runs every
 cell the way a student would (Run > Run All Cells; where an unsolved exercise's check stops the run,
 it selects the next cell and runs it and all below), and reads what JupyterLab shows: every code
 cell ran (has an execution count), and the only error outputs are those of the unsolved exercises. It then drags a
@@ -15,7 +16,6 @@ import json
 import os
 import re
 import secrets
-import shutil
 import signal
 import subprocess
 import sys
@@ -26,6 +26,8 @@ from pathlib import Path
 import nbformat
 import pytest
 from browser_helpers import ROOT, free_port, launch, offline_page, screenshot_path, skip_reason
+
+from impedlib.course.fetch import fetch
 
 pytestmark = [
     pytest.mark.browser,
@@ -206,7 +208,7 @@ def test_lecture_runs_in_jupyterlab_and_slider_updates_plot(tmp_path, name):
         course.mkdir()
         _write_tiny(course)
     else:
-        shutil.copytree(ROOT / "lectures", course, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+        fetch(course)  # as a student gets them (impedlib fetch)
     path = course / name
     n_code = sum(c.cell_type == "code" for c in nbformat.read(path, as_version=4).cells)
 
@@ -223,6 +225,13 @@ def test_lecture_runs_in_jupyterlab_and_slider_updates_plot(tmp_path, name):
             page.locator('.jp-Notebook-ExecutionIndicator[data-status="idle"]').first.wait_for(timeout=90_000)
             page.wait_for_function("""() => { const k = document.querySelector('.jp-KernelName');
                                              return k && /python/i.test(k.textContent); }""", timeout=90_000)
+            # the kernel has told JupyterLab its language_info: a fetched lesson is not "unsaved" by that
+            page.locator('.jp-Notebook-ExecutionIndicator[data-status="idle"]').first.wait_for(timeout=90_000)
+            time.sleep(2)
+            dirty = page.evaluate("() => Array.from(document.querySelectorAll('.lm-TabBar-tab.jp-mod-dirty'))"
+                                  ".map(t => t.textContent)")
+            if name != TINY:
+                assert dirty == [], f"JupyterLab opened the lesson as unsaved: {dirty}"
 
             # Run > Run All Cells; an unsolved exercise's check raises and stops the run (as it does for
             # a student), so continue from the first cell that has not run, until every cell has run

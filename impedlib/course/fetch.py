@@ -125,8 +125,9 @@ def localise(data: bytes, python_version: str | None = None) -> bytes:
 
     Examples
     --------
-    >>> localise(b'{"metadata": {"language_info": {"name": "python"}}}', "3.11.7")
-    b'{\n "metadata": {\n  "language_info": {\n   "name": "python",\n   "version": "3.11.7"\n  }\n }\n}\n'
+    >>> out = localise(b'{"metadata": {"language_info": {"name": "python"}}}', "3.11.7")
+    >>> json.loads(out)["metadata"]["language_info"]["version"]
+    '3.11.7'
     """
     try:
         nb = json.loads(data.decode("utf-8"))
