@@ -144,6 +144,10 @@ def _w_gentle_rigid(k_w, offset, f_max):
     return f_max / offset if offset > 0 else math.inf
 
 
+def _w_gentle_rigid_no_branch(k_w, offset, f_max):
+    return f_max / offset
+
+
 def _w_gentle_no_inf(k_w, offset, f_max):
     return f_max * k_w / (k_w * offset - f_max)
 
@@ -163,6 +167,10 @@ def _w_gentle_none(k_w, offset, f_max):
     return None if k_w * offset <= f_max else _gentle_stiffness(k_w, offset, f_max)
 
 
+_RIGID_HINT = ("You bounded K times the whole offset. The wall yields, so the robot sinks in and its spring is "
+               "stretched by less than the offset: a stiffer K than that still meets the limit. Start from the "
+               "steady force of section 2 and solve it for K.")
+
 EX2 = Exercise(
     id="08.2",
     title="Stiffest controller that keeps the contact force below a limit",
@@ -175,10 +183,11 @@ EX2 = Exercise(
     compare=Compare(rtol=1e-6, atol=1e-9, units="N/m"),
     mistakes=[
         Mistake(name="wall taken as rigid",
-                hint="You bounded K times the whole offset. The wall yields, so the robot sinks in and its "
-                     "spring is stretched by less than the offset: a stiffer K than that still meets the "
-                     "limit. Start from the steady force of 08.1 and solve it for K.",
+                hint=_RIGID_HINT,
                 wrong=_w_gentle_rigid),
+        Mistake(name="wall taken as rigid, no branches",
+                hint=_RIGID_HINT,
+                wrong=_w_gentle_rigid_no_branch),
         Mistake(name="'any K' branch missing",
                 hint="When the wall alone, pushed in by the whole offset, presses with at most f_max, even an "
                      "infinitely stiff controller meets the limit; your formula returns a negative or "
