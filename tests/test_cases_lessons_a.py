@@ -85,6 +85,17 @@ def pdg_dot_and_mod(arm, q, qd, q_d, Kp, Kd):
     return arm.gravity(q) - np.dot(Kp, e) - np.dot(Kd, qd)
 
 
+def pdg_any_gain_form(arm, q, qd, q_d, Kp, Kd):
+    # written for the old prompt (scalar, vector or matrix gains): still right for matrices
+    n = len(q)
+
+    def as_matrix(K):
+        K = np.asarray(K, dtype=float)
+        return K * np.eye(n) if K.ndim == 0 else (np.diag(K) if K.ndim == 1 else K)
+
+    return arm.gravity(q) - as_matrix(Kp) @ wrap_angle(np.asarray(q) - q_d) - as_matrix(Kd) @ qd
+
+
 @pytest.mark.parametrize("answer", [pdg_two_joints_spelled_out, pdg_unpacks_two_angles, pdg_identity_of_two,
                                     pdg_diagonal_only])
 def test_02_1_rejects_answers_that_fix_n_or_the_gain_form(answer):
@@ -98,7 +109,7 @@ def test_02_1_two_joint_answer_crashes_on_the_lessons_pendulum():
     assert pendulum and all(c.status == "error" for c in pendulum)
 
 
-@pytest.mark.parametrize("answer", [pdg_einsum, pdg_loops, pdg_dot_and_mod])
+@pytest.mark.parametrize("answer", [pdg_einsum, pdg_loops, pdg_dot_and_mod, pdg_any_gain_form])
 def test_02_1_accepts_natural_alternatives_on_fixed_and_hidden_cases(answer):
     assert _fixed("02.1", answer).passed
     for seed in SEEDS:
