@@ -1,13 +1,16 @@
-"""Benchmark: ``impedlib grade --jobs N`` against plainly executing the same notebooks with nbclient.
+"""Benchmark: ``impedlib grade --jobs N`` (sandboxed) against plainly executing the same notebooks with nbclient.
 
-    python benchmarks/bench_grading.py [--lesson NN] [--count 100] [--jobs N]
+    python benchmarks/bench_grading.py [--lesson NN] [--count 100] [--jobs N] [--sandbox bwrap|none|both]
 
-Both runs use the same machine, the same copies of one lesson's solution notebook, the same
+Every run uses the same machine, the same copies of one lesson's solution notebook, the same
 parallelism (N worker threads, one kernel each) and the same kernel environment (one BLAS thread per
 kernel), in one process, one after the other. The plain run is what a course CI does without the
-grader: ``nbclient.NotebookClient(nb).execute()`` per notebook. The grading run does everything the
-grader guarantees (pristine rebuild, grader cells, judging, limits, reports). The goal is a ratio of at
-most 1.3.
+grader: ``nbclient.NotebookClient(nb).execute()`` per notebook. A grading run does everything the
+grader guarantees (grader cells, judging, limits, reports) and, with ``--sandbox bwrap`` (the default of
+``impedlib grade``), runs every kernel in the bubblewrap sandbox with its cgroup. The goal is a ratio
+sandboxed grade / plain of at most 1.3. ``--sandbox both`` also times ``--no-sandbox`` grading, so the
+cost of the sandbox itself shows. ``--rounds R`` repeats the runs interleaved (plain, grade, ...) and
+keeps each one's best, to tame a busy machine.
 """
 
 from __future__ import annotations
@@ -44,6 +47,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--count", type=int, default=20, help="number of submissions (default 20)")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel kernels")
     parser.add_argument("--timeout", type=float, default=600.0, help="per-cell timeout of both runs")
+    parser.add_argument("--sandbox", choices=("bwrap", "none", "both"), default="both",
+                        help="grading runs to time (default both: sandboxed and --no-sandbox)")
+    parser.add_argument("--rounds", type=int, default=1, help="interleaved repetitions (best counts)")
     args = parser.parse_args(argv)
 
     from impedlib.grading._kernel import KERNEL_ENV
@@ -70,27 +76,39 @@ def main(argv: list[str] | None = None) -> int:
               f"{os.cpu_count()} CPUs")
         _plain_execute(copies[0], args.timeout)   # warm the file caches for both runs
 
-        t0 = time.monotonic()
-        with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-            list(pool.map(lambda p: _plain_execute(p, args.timeout), copies))
-        plain = time.monotonic() - t0
+        modes = ["bwrap", "none"] if args.sandbox == "both" else [args.sandbox]
+        best: dict[str, float] = {}
 
-        t0 = time.monotonic()
-        reports = grade(copies, lectures=lectures, jobs=args.jobs, timeout=args.timeout,
-                        cell_timeout=args.timeout, notebook_timeout=args.timeout * 10)
-        graded = time.monotonic() - t0
-        bad = [r for r in reports if r["status"] != "graded" or r["score"] != r["max_score"]]
-        if bad:
-            print(f"WARNING: {len(bad)} copies of the solution did not get full marks: {bad[0]}",
-                  file=sys.stderr)
+        def keep(name: str, seconds: float) -> None:
+            best[name] = min(best.get(name, float("inf")), seconds)
 
-        ratio = graded / plain
-        print(f"plain nbclient execution: {plain:8.1f} s  ({plain / args.count:.2f} s per notebook)")
-        print(f"impedlib grade          : {graded:8.1f} s  ({graded / args.count:.2f} s per notebook)")
-        print(f"ratio grade / plain     : {ratio:8.2f}  (goal <= 1.3)")
-        per100 = graded / args.count * 100
+        for _ in range(max(1, args.rounds)):
+            t0 = time.monotonic()
+            with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+                list(pool.map(lambda p: _plain_execute(p, args.timeout), copies))
+            keep("plain", time.monotonic() - t0)
+            for mode in modes:
+                t0 = time.monotonic()
+                reports = grade(copies, lectures=lectures, jobs=args.jobs, timeout=args.timeout,
+                                cell_timeout=args.timeout, notebook_timeout=args.timeout * 10, sandbox_mode=mode)
+                keep(mode, time.monotonic() - t0)
+                bad = [r for r in reports if r["status"] != "graded" or r["score"] != r["max_score"]]
+                if bad:
+                    print(f"WARNING ({mode}): {len(bad)} copies of the solution did not get full marks: "
+                          f"{bad[0]}", file=sys.stderr)
+
+        plain = best["plain"]
+        print(f"plain nbclient execution   : {plain:8.1f} s  ({plain / args.count:.2f} s per notebook)")
+        for mode in modes:
+            label = "impedlib grade (sandboxed)" if mode == "bwrap" else "impedlib grade --no-sandbox"
+            print(f"{label:27s}: {best[mode]:8.1f} s  ({best[mode] / args.count:.2f} s per notebook)  "
+                  f"ratio / plain {best[mode] / plain:5.2f}" + ("  (goal <= 1.3)" if mode == "bwrap" else ""))
+        if "bwrap" in best and "none" in best:
+            print(f"cost of the sandbox        : {best['bwrap'] / best['none']:8.2f} x unsandboxed grading")
+        main_mode = modes[0]
+        per100 = best[main_mode] / args.count * 100
         label = "measured" if args.count == 100 else f"extrapolated from {args.count}"
-        print(f"100 submissions         : {per100:8.1f} s with --jobs {args.jobs} ({label})")
+        print(f"100 submissions            : {per100:8.1f} s with --jobs {args.jobs} ({label}, {main_mode})")
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return 0
