@@ -331,8 +331,8 @@ EX3 = Exercise(
                 hint="You returned the offset between set point and contact, not the set point itself.",
                 wrong=_w_sp_offset_only),
         Mistake(name="K instead of K^-1",
-                hint="Force = stiffness x displacement, so the displacement is K^-1 times the force, "
-                     "not K times it (check the units: N divided by N/m is m).",
+                hint="Check the units of your offset: K times a force is N^2/m, not m. Which operation undoes "
+                     "a stiffness?",
                 wrong=_w_sp_K_times_f),
         Mistake(name="element-wise division by the diagonal",
                 hint="With a full stiffness matrix the axes are coupled: solve K offset = f_push with "
