@@ -339,6 +339,19 @@ def format_value(value: Any, digits: int = _DIGITS, *, keep: np.ndarray | None =
     An array is printed with numpy (columns aligned), every entry with ``digits`` significant digits;
     entries below 1e-12 of the largest one (rounding noise) print as 0.
 
+    Parameters
+    ----------
+    value : object
+        A number, array, string, None, or a tuple / list / dict of these.
+    digits : int
+        Significant digits (default 4).
+    keep : numpy.ndarray of bool, optional
+        For an array: entries never rounded to 0 as noise (those that failed a comparison).
+
+    Returns
+    -------
+    str
+
     Examples
     --------
     >>> format_value(np.array([76.35, 0.000645, 1e-17]))
@@ -427,6 +440,13 @@ def format_pair(expected: Any, got: Any, cmp: Compare | None = None) -> tuple[st
     array entries that fail the comparison are never rounded to 0 as noise, so ``got: [3.553e-15 2.0]``
     agrees with ``differs at index 0: expected 0.0, got 3.553e-15``: one number format in feedback.
 
+    Parameters
+    ----------
+    expected, got : object
+        The two values.
+    cmp : Compare, optional
+        The comparison that found them different.
+
     Returns
     -------
     expected_text, got_text : str
@@ -476,6 +496,15 @@ def as_scalar(got: Any) -> float | complex | None:
 
     For ``validate`` functions: accepts what :class:`Compare` accepts for a scalar.
 
+    Parameters
+    ----------
+    got : object
+        An answer's output.
+
+    Returns
+    -------
+    float, complex or None
+
     Examples
     --------
     >>> as_scalar(np.array([[2.5]])), as_scalar([1]), as_scalar(np.zeros(2)), as_scalar(True)
@@ -494,6 +523,17 @@ def as_vector(got: Any, n: int | None = None) -> np.ndarray | None:
 
     Accepts a list/tuple, an array, an (n, 1) column, a (1, n) row or ``np.matrix``, and a sequence
     mixing numbers and one-element arrays; a scalar is a vector of length 1.
+
+    Parameters
+    ----------
+    got : object
+        An answer's output.
+    n : int, optional
+        The length required.
+
+    Returns
+    -------
+    numpy.ndarray or None
 
     Examples
     --------
@@ -522,6 +562,15 @@ def as_pair(got: Any) -> tuple[Any, Any] | None:
 
     Accepts a tuple/list of two items, an array with two rows (``np.stack([a, b])``) or a (2, 1) /
     (1, 2) array; one-element items become numbers.
+
+    Parameters
+    ----------
+    got : object
+        An answer's output.
+
+    Returns
+    -------
+    tuple or None
 
     Examples
     --------
@@ -609,6 +658,18 @@ def scaled(factor: float, *, rtol: float = 1e-6, atol: float = 1e-9) -> Callable
 
     Degrees for radians: ``scaled(180 / np.pi)``; Hz for rad/s: ``scaled(1 / (2 * np.pi))``.
 
+    Parameters
+    ----------
+    factor : float
+        The wrong factor.
+    rtol, atol : float
+        Tolerances of the relation.
+
+    Returns
+    -------
+    callable
+        ``predicate(expected, got, case) -> bool`` with an ``example(expected)``.
+
     Examples
     --------
     >>> scaled(2.0)(1.0, 2.0, None), scaled(2.0)(1.0, 1.0, None)
@@ -620,6 +681,16 @@ def scaled(factor: float, *, rtol: float = 1e-6, atol: float = 1e-9) -> Callable
 def negated(*, rtol: float = 1e-6, atol: float = 1e-9) -> Callable:
     """Predicate for "got = -expected" (a sign error, e.g. on f_int).
 
+    Parameters
+    ----------
+    rtol, atol : float
+        Tolerances of the relation.
+
+    Returns
+    -------
+    callable
+        ``predicate(expected, got, case) -> bool`` with an ``example(expected)``.
+
     Examples
     --------
     >>> negated()(np.array([1.0, -2.0]), np.array([-1.0, 2.0]), None)
@@ -630,6 +701,16 @@ def negated(*, rtol: float = 1e-6, atol: float = 1e-9) -> Callable:
 
 def transposed(*, rtol: float = 1e-6, atol: float = 1e-9) -> Callable:
     """Predicate for "got = expected.T" (a transposed matrix; also catches the (n, m) vs (m, n) shape).
+
+    Parameters
+    ----------
+    rtol, atol : float
+        Tolerances of the relation.
+
+    Returns
+    -------
+    callable
+        ``predicate(expected, got, case) -> bool`` with an ``example(expected)``.
 
     Examples
     --------

@@ -98,6 +98,11 @@ def collect(exercise_id: str | Exercise, answer: Any, *, max_elements: int = DEF
         "error_type"}]}``. Each case's exception is caught (type and message, no traceback); an error
         in ``extract`` or in encoding the output also has ``"stage": "output"``.
 
+    See Also
+    --------
+    judge : compares these outputs with the reference.
+    check : both at once, for the student.
+
     Examples
     --------
     >>> ex = Exercise(id="99.3", title="t", points=1, answer_name="f", kind="function",
@@ -279,6 +284,24 @@ def judge(exercise_id: str | Exercise, collected: Any, *, cases: Sequence[Case] 
     else the first case that failed or raised. A mistake explains the answer only if no other compared
     case contradicts it (the answer passes where the mistake fails, or fails with another output), and,
     when the answer's type or shape is wrong, only if the mistake's output has that very structure.
+
+    Parameters
+    ----------
+    exercise_id : str or Exercise
+        ``"02.1"`` or the Exercise itself.
+    collected : dict
+        What :func:`collect` returned (untrusted: read with bounds).
+    cases : list of Case, optional
+        The cases the outputs were collected on (default: the fixed cases).
+
+    Returns
+    -------
+    Result
+
+    See Also
+    --------
+    collect : produces ``collected`` where the answer runs.
+    check : both at once, for the student.
 
     Examples
     --------
@@ -475,6 +498,28 @@ def check(exercise_id: str | Exercise, answer: Any) -> Result | None:
     :class:`CheckFailed` (an ``AssertionError``) whose message is the feedback, so a failing check is a
     failing notebook cell. In a grading kernel, where the specs are masked, it prints one line saying it
     is not available and returns None.
+
+    Parameters
+    ----------
+    exercise_id : str or Exercise
+        ``"02.1"`` or the Exercise itself.
+    answer : callable or value
+        The student's function (or value).
+
+    Returns
+    -------
+    Result or None
+        The Result of a pass (None in a grading kernel).
+
+    Raises
+    ------
+    CheckFailed
+        The answer did not pass; the message is the feedback.
+
+    See Also
+    --------
+    judge : the verdict on collected outputs (what the batch grader uses).
+    collect : the outputs alone.
 
     Examples
     --------

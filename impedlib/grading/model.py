@@ -86,6 +86,19 @@ class Mistake:
     ``example(expected)`` or ``example(expected, case)``, so tests can feed the mistake to its check;
     the helpers :func:`scaled`, :func:`negated` and :func:`transposed` provide both at once.
 
+    Parameters
+    ----------
+    name : str
+        Short and unique within the exercise (reported as the case's ``mistake``).
+    hint : str
+        What the student reads when the mistake is recognised.
+    wrong : callable, optional
+        A wrong implementation with the reference's signature.
+    predicate : callable, optional
+        ``predicate(expected, got, case) -> bool``.
+    example : callable, optional
+        ``example(expected)`` or ``example(expected, case)`` -> the wrong output (predicate mistakes).
+
     Examples
     --------
     >>> from impedlib.grading import scaled
@@ -343,7 +356,7 @@ class Exercise:
 class CaseOutcome:
     """How the answer fared on one case.
 
-    Attributes
+    Parameters
     ----------
     name : str
         The case's name.
@@ -382,10 +395,16 @@ class CaseOutcome:
 class Result:
     """The outcome of grading one exercise.
 
-    Attributes
+    Parameters
     ----------
-    exercise_id, title : str
-    score, max_score : float
+    exercise_id : str
+        ``"NN.k"``.
+    title : str
+        The exercise's title.
+    score : float
+        Points earned (0 or ``max_score``: all-or-nothing).
+    max_score : float
+        The exercise's points.
     status : {"passed", "failed", "error", "unanswered"}
     feedback : str
         What the student reads (first line: id, status, points, title; then any warnings).

@@ -118,6 +118,15 @@ def _load(lesson: str) -> dict[str, Exercise]:
 def get_exercise(exercise_id: str) -> Exercise:
     """The Exercise with id ``"NN.k"`` (imports ``impedlib.grading.lessons.lessonNN`` on first use).
 
+    Parameters
+    ----------
+    exercise_id : str
+        ``"NN.k"``.
+
+    Returns
+    -------
+    Exercise
+
     Raises
     ------
     UnknownExerciseError (a KeyError)
@@ -150,6 +159,15 @@ def _id_key(exercise_id: str) -> tuple[int, int]:
 def lesson_exercises(lesson: str | int) -> list[Exercise]:
     """The exercises of lesson ``"NN"``, in id order.
 
+    Parameters
+    ----------
+    lesson : str or int
+        ``"02"`` or ``2``.
+
+    Returns
+    -------
+    list of Exercise
+
     Examples
     --------
     >>> [ex.id for ex in lesson_exercises("02")]  # doctest: +SKIP
@@ -180,6 +198,13 @@ def all_lessons() -> list[str]:
 def register_lesson(lesson: str | int, exercises: list[Exercise]) -> None:
     """Register ``exercises`` as lesson ``lesson`` (validated now; shadows a module of that number).
 
+    Parameters
+    ----------
+    lesson : str or int
+        ``"99"`` or ``99``.
+    exercises : list of Exercise
+        Their ids must belong to that lesson.
+
     Examples
     --------
     >>> from impedlib.grading import Case, Exercise
@@ -195,5 +220,11 @@ def register_lesson(lesson: str | int, exercises: list[Exercise]) -> None:
 
 
 def unregister_lesson(lesson: str | int) -> None:
-    """Undo :func:`register_lesson` (no error if it was not registered)."""
+    """Undo :func:`register_lesson` (no error if it was not registered).
+
+    Parameters
+    ----------
+    lesson : str or int
+        ``"99"`` or ``99``.
+    """
     _registered.pop(_normalise_lesson(lesson), None)
