@@ -34,6 +34,8 @@ class Links:
         self.has_damping = bool(np.any(damping != 0.0))
         # M_11 of a two-link arm without its cos q2 part
         self.m11_const = (self.i_joint[0] + self.i_joint[1] + self.mu_next[0] * self.L[0] ** 2) if n == 2 else None
+        # the two-link coupling m_2 c_2 L_1 (M_12 = I_2 + m_2 c_2^2 + m_2 c_2 L_1 cos q2)
+        self.h2 = self.mr[1] * self.L[0] if n == 2 else None
         self.tril = np.tril_indices(n, -1)
         self.dmass_index = None                       # index arrays of the full dM/dq tensor, built on demand
         self.set_gravity(gravity)

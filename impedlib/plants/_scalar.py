@@ -67,7 +67,7 @@ def composite(p, cs, sn):
 
 def mass_matrix2(p, q) -> np.ndarray:
     """M(q) of two links: the composite-body formulas, where only ``cos q2`` remains."""
-    k = p.mr[1] * p.L[0] * math.cos(float(q[1]))
+    k = p.h2 * math.cos(float(q[1]))
     m22 = p.i_joint[1]
     m12 = m22 + k
     return np.array([[p.m11_const + 2.0 * k, m12], [m12, m22]])
@@ -129,7 +129,7 @@ def bias(p, cs, sn, qd, grav):
 
 def coriolis2(p, q, qd) -> np.ndarray:
     """``C(q, qd) qd`` of two links: ``(h (2 qd_1 + qd_2) qd_2, -h qd_1^2)`` with ``h = -m_2 c_2 L_1 sin q2``."""
-    h = -p.mr[1] * p.L[0] * math.sin(float(q[1]))
+    h = -p.h2 * math.sin(float(q[1]))
     w1 = float(qd[0])
     w2 = float(qd[1])
     return np.array([h * (2.0 * w1 + w2) * w2, -h * w1 * w1])
