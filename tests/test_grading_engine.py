@@ -833,7 +833,9 @@ def test_every_function_exercise_draws_fresh_hidden_cases(ex):
     assert hidden and all(c.name.startswith("hidden: ") for c in hidden)
     assert json.dumps(collect(ex, ex.reference, cases=a)) == json.dumps(collect(ex, ex.reference, cases=a_again))
     assert json.dumps(collect(ex, ex.reference, cases=a)) != json.dumps(collect(ex, ex.reference, cases=b))
-    assert judge(ex, collect(ex, ex.reference, cases=a), cases=a).status == "passed"
+    collected = collect(ex, ex.reference, cases=a)
+    assert judge(ex, collected, cases=a).status == "passed"
+    assert not any(c.get("modified") for c in collected["cases"]), "the reference itself modifies an input"
 
 
 def _same_inputs(c: Case, args: tuple, kwargs: dict) -> bool:

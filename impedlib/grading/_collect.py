@@ -37,7 +37,7 @@ import numpy as np
 
 from ._encode import DEFAULT_MAX_ELEMENTS, OutputTooLargeError, encode
 
-__all__ = ["collect_inputs", "pack_inputs", "unpack_inputs", "MAX_COLLECTED_CHARS", "MAX_ERROR_CHARS"]
+__all__ = ["collect_inputs", "pack_inputs", "unpack_inputs", "error_text", "MAX_COLLECTED_CHARS", "MAX_ERROR_CHARS"]
 
 #: the largest JSON text one case's collected output may take (characters)
 MAX_COLLECTED_CHARS = 5_000_000
@@ -108,10 +108,9 @@ def _argument_names(answer: Callable, args: tuple, kwargs: dict) -> list[str]:
     """The parameter name each positional argument binds to (``argument k`` when unknown)."""
     names = [f"argument {i + 1}" for i in range(len(args))]
     try:
-        bound = inspect.signature(answer).bind_partial(*args, **kwargs)
+        params = list(inspect.signature(answer).parameters.values())
     except (TypeError, ValueError):
         return names
-    params = list(inspect.signature(answer).parameters.values())
     i = 0
     for p in params:
         if i >= len(args):
@@ -123,7 +122,6 @@ def _argument_names(answer: Callable, args: tuple, kwargs: dict) -> list[str]:
             for j in range(i, len(args)):
                 names[j] = f"{p.name}[{j - i}]"
             break
-    del bound
     return names
 
 

@@ -173,6 +173,10 @@ def _grade(path: Path, data: bytes, config: GradeConfig, report: dict) -> None:
     plan = build_plan(nb, lesson, list(specs))
     report["notes"].extend(plan.notes)
     entries = {e["id"]: e for e in report["exercises"]}
+    for ex, spec in specs.items():
+        if spec.extract is not None and spec.extractor_name is None:
+            report["notes"].append(f"exercise {ex}: its extract is not a function of impedlib.grading.extractors, "
+                                   "so the grading kernel cannot apply it (fix the spec)")
     seed = _seed(config)
     report["seed"] = seed
     cases = {ex: spec.grading_cases(seed) for ex, spec in specs.items()}
