@@ -59,8 +59,8 @@ from .layout import (
     solution_marker,
 )
 
+# CourseError is defined (and documented) in impedlib.course.layout; importable from here as before
 __all__ = [
-    "CourseError",
     "BuildReport",
     "BEGIN",
     "END",
