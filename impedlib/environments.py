@@ -49,10 +49,16 @@ class Environment:
         Number of task coordinates it works in (None: any).
     n_states : int
         Size of the environment's own state (0 here).
+    supports_batch : bool
+        True when :meth:`force` also takes a batch: ``x``, ``xd`` of shape (N, task_dim), ``z`` of shape
+        (N, n_states) and ``t`` a scalar or of shape (N,), returning (N, task_dim), row by row the same as
+        N single calls. :func:`~impedlib.simulation.simulate` then records the force over all samples in
+        one call. False here: a subclass that takes batches says so.
     """
 
     task_dim: int | None = None
     n_states: int = 0
+    supports_batch: bool = False
 
     def initial_state(self) -> np.ndarray:
         """The environment's initial state (empty for a stateless environment)."""
@@ -92,6 +98,8 @@ class FreeSpace(Environment):
     >>> FreeSpace()(0.0, [0.3, 0.2], [1.0, 0.0])
     array([0., 0.])
     """
+
+    supports_batch = True
 
     def force(self, t, x, xd, z=None) -> np.ndarray:
         """Zero force (N), shape like ``x``.
@@ -143,6 +151,8 @@ class Wall(Environment):
     array([0., 0.])
     """
 
+    supports_batch = True
+
     def __init__(self, point, normal, stiffness: float, damping: float = 0.0):
         self.point = _task_vector(point, "point")
         normal = as_vector(normal, "normal")
@@ -157,6 +167,8 @@ class Wall(Environment):
         self.stiffness = float(as_positive(stiffness, "stiffness", 1)[0])
         self.damping = float(as_nonnegative(damping, "damping", 1)[0])
         self._pn = float(self.point @ self.normal)
+        self._normal = self.normal.tolist()          # plain floats for the single-state path
+        self._single = (self.task_dim,)
 
     def penetration(self, x) -> np.ndarray | float:
         """Penetration depth ``d = (point - x) . normal`` (m), positive inside the wall; shape (...).
@@ -179,12 +191,25 @@ class Wall(Environment):
         array([[10.],
                [ 0.]])
         """
+        if type(x) is np.ndarray and type(xd) is np.ndarray and x.shape == xd.shape == self._single:
+            return self._force_single(x.tolist(), xd.tolist())     # one state (the simulator's hot path)
         x, xd = self._xv(x, xd)
         d = self._pn - x @ self.normal
         dd = -(xd @ self.normal)
         push = np.where(d > 0.0, np.maximum(0.0, self.stiffness * d + self.damping * dd), 0.0)
         f = np.multiply.outer(push, self.normal) if np.ndim(push) else push * self.normal
         return f + 0.0                                      # no negative zeros
+
+    def _force_single(self, x: list[float], xd: list[float]) -> np.ndarray:
+        """:meth:`force` at one state given as lists of floats: the same law in plain float arithmetic."""
+        n = self._normal
+        d = self._pn - sum([a * b for a, b in zip(x, n, strict=True)])
+        if not d > 0.0:
+            return np.zeros(self.task_dim)
+        push = self.stiffness * d - self.damping * sum([a * b for a, b in zip(xd, n, strict=True)])
+        if not push > 0.0:
+            return np.zeros(self.task_dim)
+        return np.array([push * c + 0.0 for c in n])
 
     def events(self) -> list[Callable]:
         """The switching function ``g(t, x, xd, z)`` (m): positive exactly when the wall pushes.
@@ -211,14 +236,15 @@ class Wall(Environment):
         >>> round(g(0.0, [0.01], [-2.0], None), 9)      # outside, approaching: no contact yet
         -0.01
         """
-        b_over_k, n, pn = self.damping / self.stiffness, self.normal, self._pn
+        b_over_k, n, pn = self.damping / self.stiffness, self._normal, self._pn
 
         def penetration(t, x, xd, z=None):
-            return pn - float(np.dot(x, n))
+            return pn - sum([a * b for a, b in zip(np.asarray(x, dtype=float).tolist(), n, strict=True)])
 
         def pushing(t, x, xd, z=None):
-            d = pn - float(np.dot(x, n))
-            return min(d, d - b_over_k * float(np.dot(xd, n)))
+            d = pn - sum([a * b for a, b in zip(np.asarray(x, dtype=float).tolist(), n, strict=True)])
+            return min(d, d - b_over_k * sum([a * b for a, b in zip(np.asarray(xd, dtype=float).tolist(), n,
+                                                                       strict=True)]))
 
         return [pushing] if b_over_k > 0 else [penetration]
 
@@ -244,6 +270,8 @@ class Spring(Environment):
     >>> Spring(anchor=[0.0, 1.0], stiffness=100.0, damping=2.0)(0.0, [0.1, 1.0], [0.0, 1.0])
     array([-10.,  -2.])
     """
+
+    supports_batch = True
 
     def __init__(self, anchor, stiffness, damping=0.0):
         self.anchor = _task_vector(anchor, "anchor")
@@ -327,6 +355,7 @@ class Crank(Environment):
 
     task_dim = 2
     n_states = 2
+    supports_batch = True
 
     def __init__(self, center, radius: float, inertia: float, damping: float, coupling_stiffness: float = 2e4,
                  coupling_damping: float = 100.0, angle0: float = 0.0, rate0: float = 0.0):
@@ -471,6 +500,8 @@ class ExternalForce(Environment):
     array([10.])
     """
 
+    supports_batch = True
+
     def __init__(self, f):
         if callable(f):
             self.fun = f
@@ -491,12 +522,14 @@ class ExternalForce(Environment):
     def force(self, t, x, xd, z=None) -> np.ndarray:
         """The push ``f(t)`` on the robot (N), broadcast to the shape of ``x`` (batches allowed).
 
-        ``t`` is a single time (s); with a batch of states the same force is returned for each.
+        ``t`` is a single time (s), the same for every state of a batch, or one time per state (shape
+        (N,) for ``x`` of shape (N, task_dim)): then ``f`` is called once per time.
 
         Raises
         ------
         ShapeError
-            The callable returned a force whose length differs from the first call's.
+            The callable returned a force whose length differs from the first call's, or ``t`` has
+            neither one time nor one per state.
 
         Examples
         --------
@@ -504,19 +537,32 @@ class ExternalForce(Environment):
         array([[2., 0.],
                [2., 0.],
                [2., 0.]])
+        >>> ExternalForce(lambda t: [t, 0.0]).force([0.0, 1.0], [[0.0, 0.0]] * 2, [[0.0, 0.0]] * 2)
+        array([[0., 0.],
+               [1., 0.]])
         """
-        if self.constant is not None:
-            f = self.constant
-        else:
-            f = np.asarray(self.fun(t), dtype=float)
-            if f.shape != (self.task_dim,):
-                if f.size != self.task_dim:
-                    raise ShapeError(f"f(t) must return {self.task_dim} force components (as f(0) did), "
-                                     f"got shape {f.shape} at t = {t!r}")
-                f = f.reshape(self.task_dim)
+        if np.ndim(t) > 0:
+            times = np.asarray(t, dtype=float)
+            if times.shape != np.shape(x)[:-1]:
+                raise ShapeError(f"t must be one time or one per state: shape {np.shape(x)[:-1]}, got "
+                                 f"{times.shape}")
+            if self.constant is not None:
+                return np.broadcast_to(self.constant, times.shape + (self.task_dim,)).copy()
+            return np.array([self._push(ti) for ti in times.reshape(-1)]).reshape(times.shape + (self.task_dim,))
+        f = self.constant if self.constant is not None else self._push(t)
         if np.ndim(x) > 1:
             return np.broadcast_to(f, np.shape(x)[:-1] + (self.task_dim,)).copy()
         return f.copy()
+
+    def _push(self, t) -> np.ndarray:
+        """The callable's force at one time ``t`` (s), checked against the size of its first answer."""
+        f = np.asarray(self.fun(t), dtype=float)
+        if f.shape != (self.task_dim,):
+            if f.size != self.task_dim:
+                raise ShapeError(f"f(t) must return {self.task_dim} force components (as f(0) did), "
+                                 f"got shape {f.shape} at t = {t!r}")
+            f = f.reshape(self.task_dim)
+        return f
 
     def __repr__(self) -> str:
         return f"ExternalForce({self.constant.tolist() if self.constant is not None else self.fun!r})"

@@ -105,7 +105,8 @@ class ContactRecorder:
         if j + 1 < len(ts):
             upper = float(ts[j + 1])
         elif i + 1 < len(self._steps):
-            upper = float(self._steps[i + 1][3][0])
+            after = self._steps[i + 1]
+            upper = float(after[3][0]) if len(after[3]) else after[1]
         else:
             upper = t_end
         if not upper > lower:

@@ -145,18 +145,24 @@ def _segment(solver, samples: _Samples, switches: SwitchFinder,
             if contacts is None:                    # no switching functions: just the samples
                 samples.fill(dense, t_new, last=solver.status == "finished")
                 continue
-            ts = t_old + (t_new - t_old) * PROBES
-            ts[-1] = t_new
-            ys = dense(ts)
-            switch = switches.find(dense, t_old, ts, ys) if switches.active else None
+            if switches.active:
+                ts = t_old + (t_new - t_old) * PROBES
+                ts[-1] = t_new
+                ys = dense(ts)
+                switch = switches.find(dense, t_old, ts, ys)
+            else:
+                ts, ys, switch = np.array([t_new]), y_new[:, None], None
             if switch is None:
                 samples.fill(dense, t_new, last=solver.status == "finished")
-                contacts.observe(dense, t_old, t_new, ts, ys)
+                contacts.observe(dense, t_old, t_new, ts[-1:], ys[:, -1:])
                 continue
             y_switch = dense(switch.t)
             if switch.t > t_old:
                 samples.fill(dense, switch.t)
                 keep = ts < switch.t                # the force at the switch itself belongs to neither side
+                if not np.any(keep):
+                    ts = np.array([0.5 * (t_old + switch.t)])
+                    ys, keep = dense(ts), np.array([True])
                 contacts.observe(dense, t_old, switch.t, ts[keep], ys[:, keep])
             return switch, switch.t, y_switch, steps
     except (Diverged, LoopError) as exc:

@@ -71,7 +71,7 @@ class _Environment:
                              f"moves in {task_dim}-D")
         self.n_states = int(getattr(env, "n_states", 0) or 0) if self.protocol else 0
         self.batch = bool(getattr(env, "supports_batch", False)) and self.protocol
-        self._force = env.force if self.protocol else (lambda t, x, xd, z: env(t, x, xd))
+        self.raw_force = env.force if self.protocol else (lambda t, x, xd, z: env(t, x, xd))   # unchecked
         self._shape = (task_dim,)
 
     def initial_state(self) -> np.ndarray:
@@ -85,9 +85,13 @@ class _Environment:
 
     def force(self, t, x, xd, z) -> np.ndarray:
         """``f_int`` (N) at one state, shape (task_dim,)."""
-        f = self._force(t, x, xd, z)
+        f = self.raw_force(t, x, xd, z)
         if type(f) is np.ndarray and f.shape == self._shape:
             return f
+        return self.checked(f)
+
+    def checked(self, f) -> np.ndarray:
+        """A force the environment returned, as an array of shape (task_dim,), or a ShapeError."""
         f = np.asarray(f, dtype=float)
         if f.size != self.task_dim:
             raise ShapeError(f"the environment returned f_int of shape {f.shape}; the end effector moves in "
@@ -101,7 +105,7 @@ class _Environment:
         if self.free:
             return np.zeros((count, self.task_dim))
         if self.batch:
-            f = np.asarray(self._force(t, x, xd, z), dtype=float)
+            f = np.asarray(self.raw_force(t, x, xd, z), dtype=float)
             if f.shape == (count, self.task_dim):
                 return f
             raise ShapeError(f"the environment returned f_int of shape {f.shape} for a batch of {count} "
@@ -177,8 +181,9 @@ class ClosedLoop:
         self._ee = getattr(plant, "_end_effector_unchecked", None) or plant.end_effector
         self._eev = getattr(plant, "_end_effector_velocity_unchecked", None) or plant.end_effector_velocity
         self._tau = controller.output if self.n_ctrl else controller
+        self._env_force = self.env.raw_force
         self._zero_force = np.zeros(self.task_dim)
-        self._tau_shape = (n,)
+        self._force_shape, self._tau_shape = (self.task_dim,), (n,)
 
     # ------------------------------------------------------------------------------------------ state
     def initial_state(self, t0: float, q0: np.ndarray, qd0: np.ndarray) -> np.ndarray:
@@ -192,25 +197,8 @@ class ClosedLoop:
         return np.concatenate([q0, qd0, z_env0, z_ctrl0])
 
     # ------------------------------------------------------------------------------- right-hand side
-    def _signals(self, t, y):
-        """``(f_int, tau, qdd)`` at one state: the four steps of the module docstring."""
-        n = self.n
-        q, qd = y[:n], y[n:2 * n]
-        if self.env.free:
-            f = self._zero_force
-        else:
-            f = self.env.force(t, self._ee(q), self._eev(q, qd), y[self.i_env])
-        tau = self._tau(t, q, qd, f, y[self.i_ctrl]) if self.n_ctrl else self._tau(t, q, qd, f)
-        if not (type(tau) is np.ndarray and tau.shape == self._tau_shape):
-            tau = np.asarray(tau, dtype=float)
-            if tau.size != n:
-                raise ShapeError(f"the controller returned tau of shape {tau.shape}; for a plant with n={n} it "
-                                 f"must return shape ({n},)")
-            tau = tau.reshape(n)
-        return f, tau, self._fd(q, qd, tau, f)
-
     def derivative(self, t: float, y: np.ndarray) -> np.ndarray:
-        """The right-hand side ``y' = (qd, qdd, z_env', z_ctrl')``.
+        """The right-hand side ``y' = (qd, qdd, z_env', z_ctrl')``: the four steps of the module docstring.
 
         Raises
         ------
@@ -219,25 +207,46 @@ class ClosedLoop:
         LoopError
             The controller, the environment or the plant raised (the error and the time are on it).
         """
+        n = self.n
+        q, qd = y[:n], y[n:2 * n]
         try:
-            f, tau, qdd = self._signals(t, y)
-            n = self.n
-            if self.size == 2 * n:
-                dy = np.concatenate((y[n:], qdd))
+            if self.env.free:
+                f = self._zero_force
             else:
-                dy = np.empty(self.size)
-                dy[:n] = y[n:2 * n]
-                dy[n:2 * n] = qdd
-                q, qd = y[:n], y[n:2 * n]
-                if self.n_env:
-                    dy[self.i_env] = self.env.state_derivative(t, self._ee(q), self._eev(q, qd), y[self.i_env])
-                if self.n_ctrl:
-                    dy[self.i_ctrl] = self.controller.state_derivative(t, q, qd, f, y[self.i_ctrl])
+                f = self._env_force(t, self._ee(q), self._eev(q, qd), y[self.i_env])
+                if not (type(f) is np.ndarray and f.shape == self._force_shape):
+                    f = self.env.checked(f)
+            tau = self._tau(t, q, qd, f, y[self.i_ctrl]) if self.n_ctrl else self._tau(t, q, qd, f)
+            if not (type(tau) is np.ndarray and tau.shape == self._tau_shape):
+                tau = self._checked_tau(tau)
+            qdd = self._fd(q, qd, tau, f)
+            dy = np.concatenate((qd, qdd)) if self.size == 2 * n else self._with_states(t, y, f, qdd)
         except Exception as exc:
             raise LoopError(t, exc) from exc
         if not math.isfinite(sum(dy.tolist())):   # one sum: a NaN or inf anywhere makes it non-finite
             raise Diverged(t, "the state derivative became non-finite")
         return dy
+
+    def _with_states(self, t, y, f, qdd) -> np.ndarray:
+        """The derivative when the environment or the controller has a state of its own."""
+        n = self.n
+        q, qd = y[:n], y[n:2 * n]
+        dy = np.empty(self.size)
+        dy[:n] = qd
+        dy[n:2 * n] = qdd
+        if self.n_env:
+            dy[self.i_env] = self.env.state_derivative(t, self._ee(q), self._eev(q, qd), y[self.i_env])
+        if self.n_ctrl:
+            dy[self.i_ctrl] = self.controller.state_derivative(t, q, qd, f, y[self.i_ctrl])
+        return dy
+
+    def _checked_tau(self, tau) -> np.ndarray:
+        """The controller's output as an array of shape (n,), or a ShapeError that says what it returned."""
+        tau = np.asarray(tau, dtype=float)
+        if tau.size != self.n:
+            raise ShapeError(f"the controller returned tau of shape {tau.shape}; for a plant with n={self.n} it "
+                             f"must return shape ({self.n},)")
+        return tau.reshape(self.n)
 
     def switching_functions(self) -> list[Callable[[float, np.ndarray], float]]:
         """The environment's switching functions as functions ``g(t, y)`` of the solver's state."""
@@ -253,6 +262,12 @@ class ClosedLoop:
 
     def force_magnitudes(self, t: np.ndarray, y: np.ndarray) -> np.ndarray:
         """``|f_int|`` (N) at a few states, the columns of ``y`` (shape (size, k)) at times ``t`` (k,)."""
+        if len(t) == 1:
+            n = self.n
+            y1 = y[:, 0]
+            q, qd = y1[:n], y1[n:2 * n]
+            f = self.env.force(t[0], self._ee(q), self._eev(q, qd), y1[self.i_env]).tolist()
+            return np.array([math.sqrt(sum([c * c for c in f]))])
         Y = y.T
         Q, QD = Y[:, self.i_q], Y[:, self.i_qd]
         if self.env.batch:
@@ -308,12 +323,8 @@ class ClosedLoop:
         return tau
 
     def _tau_row(self, t, q, qd, f, z) -> np.ndarray:
-        tau = self._tau(t, q, qd, f, z) if self.n_ctrl else self._tau(t, q, qd, f)
-        tau = np.asarray(tau, dtype=float)
-        if tau.size != self.n:
-            raise ShapeError(f"the controller returned tau of shape {tau.shape}; for a plant with n={self.n} it "
-                             f"must return shape ({self.n},)")
-        return tau.reshape(self.n)
+        """The controller's output at one sample, checked."""
+        return self._checked_tau(self._tau(t, q, qd, f, z) if self.n_ctrl else self._tau(t, q, qd, f))
 
 
 def _controller_states(controller) -> int:

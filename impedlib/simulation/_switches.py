@@ -20,9 +20,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
-__all__ = ["PROBES", "Switch", "SwitchFinder", "crossed", "locate_root", "step_past"]
+__all__ = ["PROBES", "Switch", "SwitchFinder", "crossed", "first_crossing", "hidden_crossing", "locate_root",
+           "step_past"]
 
 EPS = float(np.finfo(float).eps)
 
@@ -83,7 +84,9 @@ def step_past(fun: Callable[[float, np.ndarray], float], dense, root: float, t_b
               g_b: float) -> tuple[float, float]:
     """The first time at or just after ``root`` at which ``fun`` has the sign it has at ``t_b``.
 
-    Brent's root lies within a few epsilons of the switch, on either side of it. Restarting the
+    Brent's root lies within a few epsilons of the switch, on either side of it, and near the root the
+    function's sign is round-off noise; the offsets tried double from four epsilons until the sign is the
+    new one. Restarting the
     integration on the far side means the new segment starts in the new force law: its first evaluation
     of the right-hand side agrees with the rest of its first step (an implicit method would otherwise
     see the discontinuity inside its first step).
@@ -92,7 +95,7 @@ def step_past(fun: Callable[[float, np.ndarray], float], dense, root: float, t_b
     -------
     tuple of float
         The time (s) and the value of ``fun`` there (never of the old sign; ``t_b`` and ``g_b`` if no
-        time a few epsilons after ``root`` qualifies).
+        earlier time qualifies).
 
     Examples
     --------
@@ -101,14 +104,79 @@ def step_past(fun: Callable[[float, np.ndarray], float], dense, root: float, t_b
     True
     """
     spacing = 4 * EPS * max(1.0, abs(root))
-    for k in range(4):
-        t = min(root + k * spacing, t_b)
-        g = fun(t, dense(t))
+    offset = 0.0
+    while True:                        # root, then root + 4 eps, 8 eps, 16 eps, ...: past the round-off noise
+        t = root + offset
+        if t >= t_b:
+            return t_b, g_b
+        g = float(fun(t, dense(t)))
         if g != 0.0 and (g > 0.0) == (g_b > 0.0):
             return t, g
-        if t == t_b:
-            break
-    return t_b, g_b
+        offset = spacing if offset == 0.0 else 2.0 * offset
+
+
+def first_crossing(times: Sequence[float], values: Sequence[float],
+                   floor: float) -> tuple[float, float, float, float] | None:
+    """The first pair of neighbouring probes between which a function changes sign by more than ``floor``.
+
+    Returns
+    -------
+    tuple or None
+        ``(t_a, t_b, g_a, g_b)``: the bracket (s) and the function's values at its ends.
+
+    Examples
+    --------
+    >>> first_crossing([0.0, 0.5, 1.0], [-1.0, -0.5, 0.5], 1e-12)
+    (0.5, 1.0, -0.5, 0.5)
+    """
+    for j in range(1, len(times)):
+        g_a, g_b = values[j - 1], values[j]
+        if crossed(g_a, g_b) and max(abs(g_a), abs(g_b)) > floor:
+            return times[j - 1], times[j], g_a, g_b
+    return None
+
+
+def hidden_crossing(fun: Callable[[float, np.ndarray], float], dense, times: Sequence[float],
+                    values: Sequence[float], floor: float) -> tuple[float, float, float, float] | None:
+    """A brief excursion across zero between probes that all have one sign (a grazing contact).
+
+    Where a probe is closer to zero than both its neighbours, the parabola through the three predicts the
+    function's extremum. If that crosses zero, the extremum is searched on the interpolant (bounded Brent,
+    Brent 1973, ch. 5) and, if it really crosses, the bracket from the left neighbour to it is returned.
+
+    Returns
+    -------
+    tuple or None
+        ``(t_a, t_b, g_a, g_b)`` as :func:`first_crossing` returns it.
+
+    Examples
+    --------
+    >>> bump = lambda t, y: 1e-3 - (y[0] - 0.4) ** 2       # positive only for |t - 0.4| < 0.0316
+    >>> a, b, ga, gb = hidden_crossing(bump, lambda t: np.array([t]), [0.0, 0.25, 0.5, 0.75, 1.0],
+    ...                                [bump(t, [t]) for t in (0.0, 0.25, 0.5, 0.75, 1.0)], 1e-12)
+    >>> a, round(b, 6), gb > 0
+    (0.25, 0.4, True)
+    """
+    for j in range(1, len(times) - 1):
+        g0, g1, g2 = values[j - 1], values[j], values[j + 1]
+        side = 1.0 if g1 > 0 else -1.0
+        if g1 == 0.0 or side * g0 <= 0.0 or side * g2 <= 0.0 or abs(g1) > min(abs(g0), abs(g2)):
+            continue
+        t0, t1, t2 = times[j - 1], times[j], times[j + 1]
+        # the vertex of the parabola through the three probes (divided differences)
+        d01, d12 = (g1 - g0) / (t1 - t0), (g2 - g1) / (t2 - t1)
+        curvature = (d12 - d01) / (t2 - t0)
+        if side * curvature <= 0.0:
+            continue
+        t_v = 0.5 * (t0 + t1) - d01 / (2.0 * curvature)
+        if side * (g0 + d01 * (t_v - t0) + curvature * (t_v - t0) * (t_v - t1)) > 0.0:
+            continue                                   # the parabola stays on one side: no excursion
+        found = minimize_scalar(lambda t: side * fun(t, dense(t)), bounds=(t0, t2), method="bounded",
+                                options={"xatol": 4 * EPS * max(1.0, abs(t2))})
+        g_min = side * float(found.fun)
+        if side * g_min < 0.0 and abs(g_min) > floor:
+            return t0, float(found.x), g0, g_min
+    return None
 
 
 @dataclass(frozen=True)
@@ -168,21 +236,21 @@ class SwitchFinder:
         ys : ndarray, shape (size, k)
             The state at the probe times.
         """
-        best: tuple[float, int, float, float] | None = None   # (root, index, probe after it, value there)
+        best: tuple[float, int, float, float] | None = None   # (root, index, bracket end, value there)
         ends = list(self.values)
+        times = [t_old, *ts.tolist()]
         for k, g in enumerate(self.functions):
-            g_a, t_a = self.values[k], t_old
-            for j in range(len(ts)):
-                g_b = g(ts[j], ys[:, j])
-                self.scale[k] = max(self.scale[k], abs(g_b))
-                if crossed(g_a, g_b) and max(abs(g_a), abs(g_b)) > _FLOOR * self.scale[k]:
-                    root = locate_root(g, dense, t_a, float(ts[j]), g_a, g_b)
-                    if best is None or root < best[0]:
-                        best = (root, k, float(ts[j]), g_b)
-                    break
-                g_a, t_a = g_b, float(ts[j])
-            else:
-                ends[k] = g_a                             # no crossing: its value at the step's end
+            values = [self.values[k]] + [g(ts[j], ys[:, j]) for j in range(len(ts))]
+            self.scale[k] = max(self.scale[k], max(abs(v) for v in values))
+            floor = _FLOOR * self.scale[k]
+            bracket = first_crossing(times, values, floor) or hidden_crossing(g, dense, times, values, floor)
+            if bracket is None:
+                ends[k] = values[-1]
+                continue
+            t_a, t_b, g_a, g_b = bracket
+            root = locate_root(g, dense, t_a, t_b, g_a, g_b)
+            if best is None or root < best[0]:
+                best = (root, k, t_b, g_b)
         if best is None:
             self.values = ends
             return None
