@@ -47,7 +47,9 @@ from impedlib.grading import (
     UnknownExerciseError,
     _plan,
     check,
+    collect,
     get_exercise,
+    judge,
     register_lesson,
     unregister_lesson,
 )
@@ -436,3 +438,38 @@ def test_seed_is_recorded_and_replays_the_grade(graded):
     assert again["seed"] == rep["seed"]
     assert [e["feedback"] for e in again["exercises"]] == [e["feedback"] for e in rep["exercises"]]
     assert json.dumps(again["exercises"]) == json.dumps(rep["exercises"])
+
+
+# --------------------------------------------------------------------------------------------------------
+# wrong answers check used to accept (issue 11): the cases now cover what the prompt allows
+# --------------------------------------------------------------------------------------------------------
+
+
+def _gain(G, n):
+    G = np.asarray(G, dtype=float)
+    return G * np.eye(n) if G.ndim == 0 else (np.diag(G) if G.ndim == 1 else G)
+
+
+def pdg_two_joints(arm, q, qd, q_d, Kp, Kd):
+    """02.1 written out for 2 joints (the prompt allows any n: gains are n x n matrices)."""
+    e = wrap_angle(np.asarray(q_d, dtype=float) - np.asarray(q, dtype=float))
+    Kp, Kd, qd = np.asarray(Kp, dtype=float), np.asarray(Kd, dtype=float), np.asarray(qd, dtype=float)
+    tau = [Kp[i, 0] * e[0] + Kp[i, 1] * e[1] - Kd[i, 0] * qd[0] - Kd[i, 1] * qd[1] for i in (0, 1)]
+    return np.array(tau) + arm.gravity(np.asarray(q, dtype=float))
+
+
+def ct_wrapping_velocity_error(arm, q, qd, q_d, qd_d, qdd_d, Kp, Kd):
+    """03.1 that wraps the velocity error as if it were an angle."""
+    ref = get_exercise("03.1").reference(arm, q, qd, q_d, qd_d, qdd_d, Kp, Kd)
+    ed = np.asarray(qd_d, dtype=float) - np.asarray(qd, dtype=float)
+    M = arm.mass_matrix(np.asarray(q, dtype=float))
+    return ref + M @ _gain(Kd, len(ed)) @ (wrap_angle(ed) - ed)
+
+
+@pytest.mark.parametrize("ex_id, answer", [("02.1", pdg_two_joints), ("03.1", ct_wrapping_velocity_error)],
+                         ids=["02.1-hard-coded-2-joints", "03.1-wrapped-velocity-error"])
+def test_wrong_answers_check_used_to_accept_are_rejected(ex_id, answer):
+    ex = get_exercise(ex_id)
+    assert judge(ex, collect(ex, answer)).status != "passed"
+    cases = ex.grading_cases(7)
+    assert judge(ex, collect(ex, answer, cases=cases), cases=cases).status != "passed"
