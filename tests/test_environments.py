@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from impedlib.dynamics import PointMass
-from impedlib.environments import Crank, ExternalForce, FreeSpace, Spring, Wall
+from impedlib.environments import Crank, Environment, ExternalForce, FreeSpace, Spring, Wall
 from impedlib.errors import GainError, ParameterError, ShapeError
 from impedlib.simulation import simulate
 
@@ -199,3 +199,40 @@ def test_external_force_broadcasts_batches_and_checks_later_outputs():
     crank = Crank([0.0, 0.0], 0.5, 0.1, 0.0)
     with pytest.raises(ShapeError, match="single state"):
         crank.state_derivative(0.0, np.zeros((3, 2)), np.zeros((3, 2)), np.zeros((3, 2)))
+
+
+@pytest.mark.parametrize("make", [
+    lambda: FreeSpace(),
+    lambda: Wall([0.1, 0.2], [0.3, -1.0], 5e3, 40.0),
+    lambda: Wall(0.3, -1.0, 1e4),
+    lambda: Spring([0.1, -0.2], [[200.0, 30.0], [30.0, 100.0]], damping=3.0),
+    lambda: Crank([0.0, 0.1], 0.3, inertia=0.05, damping=0.01, coupling_stiffness=800.0, coupling_damping=4.0),
+    lambda: ExternalForce(lambda t: [np.sin(t), 2.0 * t]),
+    lambda: ExternalForce([1.0, -2.0]),
+])
+def test_batched_force_equals_single_calls(make):
+    # the batch protocol simulate relies on: one call over N states equals N single calls, row by row
+    env = make()
+    assert env.supports_batch
+    dim = env.task_dim or 2
+    rng = np.random.default_rng(dim)
+    centre = getattr(env, "point", np.zeros(dim))
+    x = centre + rng.normal(scale=0.02, size=(40, dim))
+    xd = rng.normal(scale=1.0, size=(40, dim))
+    z = rng.normal(size=(40, env.n_states))
+    t = np.linspace(0.0, 2.0, 40)
+    batch = env.force(t, x, xd, z)
+    single = np.array([env.force(t[k], x[k], xd[k], z[k] if env.n_states else None) for k in range(40)])
+    assert batch.shape == (40, dim)
+    np.testing.assert_allclose(batch, single, rtol=1e-13, atol=1e-13)
+    if isinstance(env, Wall):
+        assert np.any(batch != 0.0) and np.any(np.all(batch == 0.0, axis=1))   # both regimes were sampled
+
+
+def test_external_force_one_time_per_state():
+    push = ExternalForce(lambda t: [t, -t])
+    np.testing.assert_array_equal(push.force([0.5, 2.0], np.zeros((2, 2)), np.zeros((2, 2))),
+                                  [[0.5, -0.5], [2.0, -2.0]])
+    with pytest.raises(ShapeError, match="one per state"):
+        push.force([0.5, 1.0, 2.0], np.zeros((2, 2)), np.zeros((2, 2)))
+    assert not Environment.supports_batch                  # a user's subclass takes single states unless it says

@@ -273,3 +273,128 @@ def test_round_off_chatter_at_contact_does_not_stall():
     assert len(traj.events) < 50 and "warning" not in traj.stats
     # steady state: the impedance spring pushes through the stiff wall with about K * 0.03 N
     assert traj.f_int[-1, 0] == pytest.approx(-500.0 * 1e6 / (500.0 + 1e6) * 0.03, rel=1e-3)
+
+
+# ---------------------------------------------------------------------------------------- contact peaks
+def _event_located_wall_run(m, K, B, k_w, x_w, x_ref, x0, t_final):
+    """An independent reference: solve_ivp with a terminal event at each contact switch of a one-sided
+    undamped wall (free space x < x_w), the force law chosen by the mode of each segment, and the impact
+    peak at the instant of deepest penetration (a non-terminal event v = 0 inside the contact)."""
+    from scipy.integrate import solve_ivp
+
+    t, y, in_contact = 0.0, np.array([x0, 0.0]), False
+    switches, peaks = [], []                              # peaks: (time, force) of each contact
+    while t < t_final:
+        def rhs(t, y, c=in_contact):
+            wall = -k_w * (y[0] - x_w) if c else 0.0
+            return [y[1], (-K * (y[0] - x_ref) - B * y[1] + wall) / m]
+
+        def surface(t, y):
+            return y[0] - x_w
+
+        def turning(t, y):
+            return y[1]
+
+        surface.terminal, surface.direction = True, (-1.0 if in_contact else 1.0)
+        turning.direction = -1.0                          # the velocity falls through zero: deepest point
+        sol = solve_ivp(rhs, (t, t_final), y, rtol=1e-11, atol=1e-13, events=[surface, turning])
+        if in_contact:                                    # the contact's largest force: its deepest point
+            turns = [(k_w * (yi[0] - x_w), float(ti)) for ti, yi in zip(sol.t_events[1], sol.y_events[1],
+                                                                        strict=True)]
+            peaks.append(max(turns)[::-1])
+        t, y = float(sol.t[-1]), sol.y[:, -1]
+        if sol.status != 1:
+            break
+        switches.append(t)
+        in_contact = not in_contact
+    return np.array(switches), peaks, k_w * (y[0] - x_w)
+
+
+def test_impact_peak_is_found_on_the_default_grid():
+    # issue 13: 3 s of a 1-kg mass under impedance control (K = 100 N/m, B = 20 N s/m) aiming 5 cm into a
+    # 1e4 N/m wall at x_w = 0.3 m (lesson 08's geometry), from rest at 0.2 m
+    from impedlib.controllers import PointMassImpedance
+    from impedlib.environments import Wall
+
+    m, K, B, k_w, x_w = 1.0, 100.0, 20.0, 1e4, 0.3
+    switches, peaks, steady = _event_located_wall_run(m, K, B, k_w, x_w, x_w + 0.05, 0.2, 3.0)
+    traj = simulate(PointMass(m), PointMassImpedance(m, K, B, reference=x_w + 0.05), [0.2], [0.0], 3.0,
+                    Wall(point=x_w, normal=-1.0, stiffness=k_w))          # the default 10 ms grid
+    np.testing.assert_allclose(traj.events, switches, atol=1e-7)
+    first = traj.contacts[0]
+    assert len(traj.contacts) == len(peaks) == 3                         # two bounces, then it stays
+    assert (first.t_start, first.t_end) == (traj.events[0], traj.events[1])
+    assert first.peak_force == pytest.approx(peaks[0][1], rel=1e-7)
+    assert first.t_peak == pytest.approx(peaks[0][0], abs=1e-6)
+    assert first.peak_force == pytest.approx(34.296, abs=5e-4)
+    for contact, (t_peak, peak) in zip(traj.contacts[1:], peaks[1:], strict=True):
+        assert contact.peak_force == pytest.approx(peak, rel=1e-6)
+        assert contact.t_start < contact.t_peak == pytest.approx(t_peak, abs=1e-6)
+    assert traj.contacts[-1].t_end == 3.0                                # still in contact at the end
+    # the steady force K k_w / (K + k_w) * 0.05
+    assert -traj.f_int[-1, 0] == pytest.approx(steady, rel=1e-7)
+    assert -traj.f_int[-1, 0] == pytest.approx(4.9505, abs=5e-5)
+    # the grid alone misses the peak by more than 3 N: the recorded contact is what finds it
+    assert -traj.f_int[:, 0].min() < first.peak_force - 3.0
+
+
+def test_contact_made_and_broken_within_one_step():
+    # a mass thrown at 1 m/s against a constant 1 N brake turns round at x = 0.5 m at t = 1 s; a soft wall
+    # 0.1 mm short of that point is touched for 28 ms. Free flight is a parabola, which RK45 integrates
+    # exactly, so its steps grow to about a second: the contact lies between the step's ends and probes.
+    from impedlib.environments import Wall
+
+    delta, k = 1e-4, 100.0
+    traj = simulate(PointMass(1.0), lambda t, x, v, f: np.array([-1.0]), [0.0], [1.0], 2.0,
+                    Wall(point=0.5 - delta, normal=-1.0, stiffness=k), dt=1e-3)
+    # in contact, x'' = -1 - k (x - x_w): an oscillation of angular frequency sqrt(k) about x_w - 1/k, so
+    # the mass leaves after 2 atan(k v_in / sqrt(k)) / sqrt(k) with v_in = sqrt(2 delta)
+    v_in, w = math.sqrt(2 * delta), math.sqrt(k)
+    t_in = 1.0 - v_in
+    np.testing.assert_allclose(traj.events, [t_in, t_in + 2 * math.atan(k * v_in / w) / w], atol=1e-9)
+    (touch,) = traj.contacts
+    assert touch.peak_force == pytest.approx(k * (math.hypot(1 / k, v_in / w) - 1 / k), rel=1e-6)
+    assert traj.stats["nsteps"] < 60                   # long steps: the output grid (2,001 samples) sets none
+
+
+def test_output_grid_does_not_change_the_steps():
+    # the samples are read off the steps' interpolants: a 100x denser grid gives the same steps and values
+    from impedlib.controllers import PointMassImpedance
+    from impedlib.environments import Wall
+
+    def run(dt):
+        return simulate(PointMass(1.0), PointMassImpedance(1.0, 100.0, 20.0, reference=0.35), [0.2], [0.0], 1.0,
+                        Wall(point=0.3, normal=-1.0, stiffness=1e4), dt=dt)
+
+    sparse, dense = run(1e-2), run(1e-4)
+    assert sparse.stats["nsteps"] == dense.stats["nsteps"] and sparse.stats["nfev"] == dense.stats["nfev"]
+    np.testing.assert_array_equal(sparse.events, dense.events)
+    np.testing.assert_allclose(dense.q[::100], sparse.q, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(dense.f_int[::100], sparse.f_int, rtol=0, atol=1e-9)
+    assert sparse.contacts == dense.contacts
+
+
+def test_recorded_signals_equal_single_evaluations():
+    # tau, f_int and qdd are recomputed over all samples at once (batched where the controller and the
+    # environment accept it); they must equal the single-state calls the integrator made
+    from impedlib.controllers import PDGravity
+    from impedlib.environments import Spring
+
+    arm = PlanarArm.uniform_rods(2)
+    ctrl = PDGravity(arm, 30.0, 5.0, [0.4, 0.3])
+    spring = Spring(anchor=[1.2, 0.8], stiffness=40.0, damping=2.0)
+    assert ctrl.supports_batch and spring.supports_batch
+    traj = simulate(arm, ctrl, [0.1, 0.5], [0.0, 0.0], 1.0, spring, dt=0.05)
+    for k in (0, 7, len(traj) - 1):
+        f = spring(traj.t[k], traj.x[k], traj.xd[k])
+        np.testing.assert_allclose(traj.f_int[k], f, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(traj.tau[k], ctrl(traj.t[k], traj.q[k], traj.qd[k], f), rtol=1e-12,
+                                   atol=1e-12)
+        np.testing.assert_allclose(traj.qdd[k], arm.forward_dynamics(traj.q[k], traj.qd[k], traj.tau[k], f),
+                                   rtol=1e-10, atol=1e-10)
+    assert traj.contacts == []                         # no switching functions: no contacts recorded
+
+
+def test_max_events_is_checked():
+    with pytest.raises(ParameterError, match="max_events"):
+        simulate(PointMass(1.0), lambda t, x, v, f: -x, [0.1], [0.0], 1.0, max_events=0)
