@@ -1,0 +1,325 @@
+"""Class tables of the batch grader: the CSV for a spreadsheet, the plain-text summary per lesson,
+and Gradescope's ``results.json``.
+
+A report is the dict :func:`impedlib.grading._grade.grade_submission` returns, with the keys the runner
+adds (``student``, ``name``, ``submission``). Every key is read with a default, so an older report (no
+``student``, no ``mistake``) still renders.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import statistics
+from pathlib import Path
+
+from .files import atomic_write_text
+
+__all__ = ["escape_cell", "student_of", "exercise_columns", "lessons_of", "write_csv", "summary_table",
+           "gradescope_results", "SHORT_STATUS"]
+
+#: the short form of each exercise status in the summary table
+SHORT_STATUS = {"passed": "ok", "failed": "FAIL", "error": "ERR", "unanswered": "-", "timeout": "TIME",
+                "crashed": "CRASH", "missing": "MISS"}
+
+#: a cell starting with one of these is read as a formula by spreadsheets (OWASP, "CSV Injection")
+_FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
+
+
+def escape_cell(value) -> str:
+    """A CSV cell that no spreadsheet reads as a formula: text starting with ``= + - @``, TAB or CR gets a
+    leading apostrophe (the OWASP "CSV Injection" advice).
+
+    Parameters
+    ----------
+    value : object
+        The cell (``None`` gives an empty cell; other values their ``str``).
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> escape_cell('=HYPERLINK("http://x","y")')
+    '\\'=HYPERLINK("http://x","y")'
+    >>> escape_cell("ann"), escape_cell(None), escape_cell("@SUM(A1)")
+    ('ann', '', "'@SUM(A1)")
+    """
+    text = "" if value is None else str(value)
+    return "'" + text if text.startswith(_FORMULA_START) else text
+
+
+def student_of(report: dict) -> str:
+    """The student a report belongs to: its ``student`` key, else its ``name``, else its file stem.
+
+    Examples
+    --------
+    >>> student_of({"student": "ann", "name": "02_stabilisation"}), student_of({"name": "bob"})
+    ('ann', 'bob')
+    """
+    for key in ("student", "name"):
+        if report.get(key):
+            return str(report[key])
+    sub = report.get("submission")
+    return Path(sub).stem if sub else "?"
+
+
+def _id_key(ex_id: str) -> tuple:
+    try:
+        a, b = ex_id.split(".")
+        return int(a), int(b), ""
+    except ValueError:
+        return (999, 0, str(ex_id))
+
+
+def exercise_columns(reports: list[dict]) -> list[str]:
+    """Exercise ids over all reports, in lesson order.
+
+    Parameters
+    ----------
+    reports : list of dict
+        The reports.
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> exercise_columns([{"exercises": [{"id": "02.2"}, {"id": "02.1"}]}, {"exercises": []}])
+    ['02.1', '02.2']
+    """
+    ids = {e["id"] for r in reports for e in r.get("exercises", []) if "id" in e}
+    return sorted(ids, key=_id_key)
+
+
+def _lesson(report: dict) -> str | None:
+    if report.get("lesson"):
+        return str(report["lesson"])
+    ids = [e.get("id", "") for e in report.get("exercises", [])]
+    return ids[0].split(".")[0] if ids and "." in ids[0] else None
+
+
+def lessons_of(reports: list[dict]) -> dict[str | None, list[dict]]:
+    """The reports grouped by lesson, lessons in order; reports with no lesson under ``None`` (last).
+
+    Parameters
+    ----------
+    reports : list of dict
+        The reports.
+
+    Returns
+    -------
+    dict
+        ``{"02": [...], "03": [...], None: [...]}`` (only the groups that have reports).
+
+    Examples
+    --------
+    >>> groups = lessons_of([{"lesson": "03"}, {"lesson": None}, {"lesson": "02"}])
+    >>> list(groups)
+    ['02', '03', None]
+    """
+    out: dict[str | None, list[dict]] = {}
+    for r in reports:
+        out.setdefault(_lesson(r), []).append(r)
+    keys = sorted((k for k in out if k is not None), key=lambda k: (len(k), k))
+    return {k: out[k] for k in [*keys, *([None] if None in out else [])]}
+
+
+def _num(x) -> str:
+    try:
+        return f"{float(x):g}"
+    except (TypeError, ValueError):
+        return ""
+
+
+def write_csv(reports: list[dict], path: str | os.PathLike | None = None) -> str:
+    """The class CSV: one row per submission; per exercise its points, status and catalogued mistake.
+
+    Columns: ``student, submission, lesson, status``, then ``<id> points, <id> status, <id> mistake`` for
+    every exercise (in lesson order), then ``total, max_score, error``. A submission that could not be
+    graded has empty exercise cells and its reason in ``error``. Every cell is escaped against
+    spreadsheet formula injection (:func:`escape_cell`), so a file named ``=HYPERLINK(...)`` stays text.
+
+    Parameters
+    ----------
+    reports : list of dict
+        The reports.
+    path : path, optional
+        Also write the CSV there (atomically).
+
+    Returns
+    -------
+    str
+        The CSV text.
+
+    Examples
+    --------
+    >>> rep = {"student": "ann", "name": "02_x", "lesson": "02", "status": "graded", "score": 2.0,
+    ...        "max_score": 3.0, "error": None, "exercises": [
+    ...        {"id": "02.1", "score": 2.0, "status": "passed"},
+    ...        {"id": "02.2", "score": 0.0, "status": "failed", "mistake": "sign"}]}
+    >>> print(write_csv([rep]).strip())
+    student,submission,lesson,status,02.1 points,02.1 status,02.1 mistake,02.2 points,02.2 status,02.2 mistake,total,max_score,error
+    ann,02_x,02,graded,2,passed,,0,failed,sign,2,3,
+    """
+    cols = exercise_columns(reports)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    header = ["student", "submission", "lesson", "status"]
+    for c in cols:
+        header += [f"{c} points", f"{c} status", f"{c} mistake"]
+    w.writerow([escape_cell(h) for h in [*header, "total", "max_score", "error"]])
+    for r in reports:
+        by_id = {e.get("id"): e for e in r.get("exercises", [])}
+        row = [student_of(r), r.get("name", ""), _lesson(r) or "", r.get("status", "")]
+        for c in cols:
+            e = by_id.get(c)
+            row += ["", "", ""] if e is None else [_num(e.get("score")), e.get("status", ""),
+                                                   e.get("mistake") or ""]
+        row += [_num(r.get("score", 0.0)), _num(r.get("max_score", 0.0)), r.get("error") or ""]
+        w.writerow([escape_cell(x) for x in row])
+    text = buf.getvalue()
+    if path is not None:
+        atomic_write_text(path, text)
+    return text
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    widths = [max(len(str(x)) for x in col) for col in zip(header, *rows, strict=True)]
+    return ["  ".join(str(x).ljust(w) for x, w in zip(row, widths, strict=True)).rstrip()
+            for row in [header, *rows]]
+
+
+def _points_range(values) -> str:
+    vals = sorted({float(v) for v in values})
+    if not vals:
+        return "?"
+    return _num(vals[0]) if len(vals) == 1 else f"{_num(vals[0])}-{_num(vals[-1])}"
+
+
+def summary_table(reports: list[dict]) -> str:
+    """A plain-text summary, one block per lesson: a line per submission, then the lesson's mean score
+    and each exercise's pass count. Scores are never averaged across lessons (their maximums differ).
+
+    Parameters
+    ----------
+    reports : list of dict
+        The reports.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> rep = {"student": "ann", "lesson": "02", "status": "graded", "score": 2.0, "max_score": 3.0,
+    ...        "elapsed": 1.0, "exercises": [{"id": "02.1", "status": "passed"},
+    ...                                      {"id": "02.2", "status": "failed"}]}
+    >>> print(summary_table([rep]))  # doctest: +NORMALIZE_WHITESPACE
+    lesson 02: 1 submission, 1 graded (max 3 points)
+    student  score  02.1  02.2  time
+    ann      2/3    ok    FAIL  1.0s
+    mean 2/3, median 2; passed: 02.1 1/1, 02.2 0/1
+    <BLANKLINE>
+    1 submission: 1 graded, 0 not graded
+    """
+    blocks = []
+    for lesson, group in lessons_of(reports).items():
+        cols = exercise_columns(group)
+        graded = [r for r in group if r.get("status") == "graded"]
+        n = len(group)
+        title = (f"lesson {lesson}" if lesson else "no lesson") + f": {n} submission{'s' if n != 1 else ''}"
+        title += f", {len(graded)} graded"
+        if graded:
+            title += f" (max {_points_range(r.get('max_score', 0.0) for r in graded)} points)"
+        show_file = any(r.get("name") and r.get("name") != student_of(r) for r in group)
+        header = ["student", *(["submission"] if show_file else []), "score", *cols, "time"]
+        rows = []
+        for r in group:
+            st = {e.get("id"): e.get("status", "") for e in r.get("exercises", [])}
+            if r.get("status") == "graded":
+                score = f"{_num(r.get('score', 0.0))}/{_num(r.get('max_score', 0.0))}"
+                cells = [SHORT_STATUS.get(st.get(c, ""), st.get(c, "")) for c in cols]
+            else:
+                score = str(r.get("status", "?")).upper()
+                cells = ["" for _ in cols]
+            try:
+                elapsed = f"{float(r.get('elapsed', 0.0)):.1f}s"
+            except (TypeError, ValueError):
+                elapsed = ""
+            rows.append([student_of(r), *([r.get("name", "")] if show_file else []), score, *cells, elapsed])
+        lines = [title, *_table(header, rows)]
+        if graded:
+            scores = [float(r.get("score", 0.0)) for r in graded]
+            maxs = {float(r.get("max_score", 0.0)) for r in graded}
+            tail = f"mean {statistics.fmean(scores):.3g}" + (f"/{_num(maxs.pop())}" if len(maxs) == 1 else "")
+            tail += f", median {statistics.median(scores):.3g}"
+            passed = []
+            for c in cols:
+                ran = [e for r in graded for e in r.get("exercises", []) if e.get("id") == c]
+                passed.append(f"{c} {sum(e.get('status') == 'passed' for e in ran)}/{len(ran)}")
+            if passed:
+                tail += "; passed: " + ", ".join(passed)
+            lines.append(tail)
+        for r in group:
+            if r.get("status") != "graded":
+                lines.append(f"  {student_of(r)}: {r.get('status')}: {r.get('error')}")
+        blocks.append("\n".join(lines))
+    n = len(reports)
+    n_graded = sum(r.get("status") == "graded" for r in reports)
+    blocks.append(f"{n} submission{'s' if n != 1 else ''}: {n_graded} graded, {n - n_graded} not graded")
+    return "\n\n".join(blocks)
+
+
+def gradescope_results(report: dict, *, visibility: str = "visible") -> dict:
+    """A submission's report in Gradescope's ``results.json`` format.
+
+    One test per exercise (``name``, ``number``, ``score``, ``max_score``, ``status`` passed/failed,
+    ``output`` = the feedback); the top-level ``score`` is the total and ``output`` a summary (or the
+    reason the file could not be graded, with score 0).
+
+    Parameters
+    ----------
+    report : dict
+        One report.
+    visibility : str
+        Gradescope's visibility of the tests and the summary.
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> rep = {"name": "ann", "status": "graded", "score": 2.0, "max_score": 2.0, "error": None,
+    ...        "elapsed": 3.2, "exercises": [{"id": "02.1", "title": "torque", "score": 2.0,
+    ...        "max_score": 2.0, "status": "passed", "feedback": "02.1 passed: 2/2 points (torque)"}]}
+    >>> gradescope_results(rep)["tests"][0]["status"]
+    'passed'
+    """
+    tests = []
+    for e in report.get("exercises", []):
+        tests.append({
+            "name": f"{e['id']} {e.get('title', '')}".strip(),
+            "number": e["id"],
+            "score": float(e.get("score", 0.0)),
+            "max_score": float(e.get("max_score", 0.0)),
+            "status": "passed" if e.get("status") == "passed" else "failed",
+            "output": e.get("feedback", ""),
+            "visibility": visibility,
+        })
+    if report.get("status") == "graded":
+        output = (f"{report.get('name', 'submission')}: {_num(report.get('score', 0.0))}/"
+                  f"{_num(report.get('max_score', 0.0))} points")
+    else:
+        output = f"this submission could not be graded: {report.get('error') or report.get('status')}"
+    for note in report.get("notes", []):
+        output += f"\nnote: {note}"
+    out = {"score": float(report.get("score", 0.0)) if report.get("status") == "graded" else 0.0,
+           "output": output, "visibility": visibility, "stdout_visibility": "hidden", "tests": tests}
+    if report.get("elapsed") is not None:
+        out["execution_time"] = int(round(float(report["elapsed"])))
+    return out
