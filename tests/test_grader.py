@@ -8,7 +8,9 @@ scores follow from the exercises' closed forms and points, not from running the 
 
 from __future__ import annotations
 
+import csv
 import hashlib
+import io
 import json
 import os
 import runpy
@@ -158,12 +160,13 @@ def test_feedback_is_what_check_tells_the_student(batch, lesson98):
 def test_class_csv_and_summary(batch):
     reports = [batch["reports"][n] for n in batch["order"]]
     text = write_csv(reports)
-    rows = text.strip().splitlines()
-    assert rows[0] == "submission,lesson,status,98.1,98.2,98.3,total,max_score,error"
+    rows = list(csv.reader(io.StringIO(text)))      # columns: tests/test_reports.py
+    assert rows[0][:7] == ["student", "submission", "lesson", "status", "98.1 points", "98.1 status", "98.1 mistake"]
     assert len(rows) == 1 + len(CATALOGUE)
-    by_name = {r.split(",")[0]: r.split(",") for r in rows[1:]}
-    assert by_name["mistake_sign"][3:8] == ["0", "1", "1", "2", "4"]
-    assert by_name["not_json"][2] == "invalid" and by_name["not_json"][3:6] == ["", "", ""]
+    by_name = {r[1]: r for r in rows[1:]}
+    assert [by_name["mistake_sign"][i] for i in (4, 7, 10, 13, 14)] == ["0", "1", "1", "2", "4"]
+    assert by_name["mistake_sign"][5] == "failed" and by_name["mistake_sign"][6]   # the mistake is named
+    assert by_name["not_json"][3] == "invalid" and by_name["not_json"][4:13] == [""] * 9
     table = summary_table(reports)
     assert f"{len(CATALOGUE)} submissions" in table
     assert "TIME" in table and "CRASH" in table and "MISS" in table
@@ -221,7 +224,7 @@ def test_cli_batch_reports_and_exit_status(course, tmp_path):
     assert cid["status"] == "invalid" and "lesson 97" in cid["error"]
     dee = json.loads((out / "json" / "dee.json").read_text())
     assert dee["score"] == 4.0 and "inferred" in dee["notes"][0]
-    assert (out / "class.csv").read_text().splitlines()[1].startswith("ann,98,graded,2,1,1,4,4")
+    assert (out / "class.csv").read_text().splitlines()[1].startswith("ann,ann,98,graded,2,passed,,1,passed,,1,passed,,4,4")
 
     single = _cli("grade", subs / "ann.ipynb", "--lectures", course / "lectures", "--json", out / "ann.json",
                   "--gradescope", out / "results.json", "-q")
@@ -392,6 +395,8 @@ def test_real_lecture_is_gradable(lecture):
     nb = _plan.parse_notebook(lecture.read_bytes())
     lesson = _plan.notebook_lesson(nb)
     assert lesson == lecture.name[:2]
+    first = " ".join(_plan.cell_source(nb["cells"][0]).split())
+    assert _plan.GRADING_RULE in first, "the first cell must state the grading rule the grader implements"
     plan = _plan.build_plan(nb, lesson, _plan.lecture_exercises(nb))
     assert plan.exercises and plan.missing == []
     for ex in plan.exercises:
