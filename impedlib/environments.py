@@ -203,10 +203,14 @@ class Wall(Environment):
     def _force_single(self, x: list[float], xd: list[float]) -> np.ndarray:
         """:meth:`force` at one state given as lists of floats: the same law in plain float arithmetic."""
         n = self._normal
-        d = self._pn - sum([a * b for a, b in zip(x, n, strict=True)])
+        if len(n) == 1:
+            d, dd = self._pn - x[0] * n[0], -xd[0] * n[0]
+        else:
+            d = self._pn - sum([a * b for a, b in zip(x, n, strict=True)])
+            dd = -sum([a * b for a, b in zip(xd, n, strict=True)])
         if not d > 0.0:
             return np.zeros(self.task_dim)
-        push = self.stiffness * d - self.damping * sum([a * b for a, b in zip(xd, n, strict=True)])
+        push = self.stiffness * d + self.damping * dd
         if not push > 0.0:
             return np.zeros(self.task_dim)
         return np.array([push * c + 0.0 for c in n])
@@ -238,13 +242,16 @@ class Wall(Environment):
         """
         b_over_k, n, pn = self.damping / self.stiffness, self._normal, self._pn
 
+        def along_normal(v) -> float:
+            v = v.tolist() if type(v) is np.ndarray else np.asarray(v, dtype=float).tolist()
+            return v[0] * n[0] if len(n) == 1 else sum([a * b for a, b in zip(v, n, strict=True)])
+
         def penetration(t, x, xd, z=None):
-            return pn - sum([a * b for a, b in zip(np.asarray(x, dtype=float).tolist(), n, strict=True)])
+            return pn - along_normal(x)
 
         def pushing(t, x, xd, z=None):
-            d = pn - sum([a * b for a, b in zip(np.asarray(x, dtype=float).tolist(), n, strict=True)])
-            return min(d, d - b_over_k * sum([a * b for a, b in zip(np.asarray(xd, dtype=float).tolist(), n,
-                                                                       strict=True)]))
+            d = pn - along_normal(x)
+            return min(d, d - b_over_k * along_normal(xd))
 
         return [pushing] if b_over_k > 0 else [penetration]
 

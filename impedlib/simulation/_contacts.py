@@ -80,7 +80,7 @@ class ContactRecorder:
         if len(ts) == 0:
             return
         mags = self.magnitudes(ts, ys)
-        j = int(np.argmax(mags))
+        j = 0 if len(mags) == 1 else int(np.argmax(mags))
         if mags[j] > self._best[0]:
             self._best = (float(mags[j]), float(ts[j]), len(self._steps) - 1, j)
 

@@ -65,6 +65,10 @@ class _Samples:
             self.y[0] = y0
             self.filled = 1
 
+    def due(self, t_end: float) -> bool:
+        """True when a sample not yet filled lies at or before ``t_end`` (s)."""
+        return self.filled < len(self.grid) and self.grid[self.filled] <= t_end
+
     def fill(self, dense, t_end: float, *, last: bool = False) -> None:
         """Samples up to ``t_end`` (s) from ``dense``; all remaining samples if ``last``."""
         stop = len(self.grid) if last else int(np.searchsorted(self.grid, t_end, side="right"))
@@ -138,13 +142,14 @@ def _segment(solver, samples: _Samples, switches: SwitchFinder,
             if solver.status == "failed":
                 raise Diverged(float(solver.t), f"the integrator failed: {message}")
             t_new, y_new = float(solver.t), solver.y
-            dense = solver.dense_output()
             steps += 1
             if _exceeds(y_new, divergence_limit):
-                raise _runaway(dense, t_old, t_new, y_new, divergence_limit, samples)
+                raise _runaway(solver.dense_output(), t_old, t_new, y_new, divergence_limit, samples)
             if contacts is None:                    # no switching functions: just the samples
-                samples.fill(dense, t_new, last=solver.status == "finished")
+                if samples.due(t_new) or solver.status == "finished":
+                    samples.fill(solver.dense_output(), t_new, last=solver.status == "finished")
                 continue
+            dense = solver.dense_output()
             if switches.active:
                 ts = t_old + (t_new - t_old) * PROBES
                 ts[-1] = t_new

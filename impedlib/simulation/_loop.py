@@ -26,6 +26,9 @@ from ..errors import ParameterError, ShapeError
 
 __all__ = ["ClosedLoop", "Diverged", "LoopError"]
 
+_NO_STATE = np.zeros(0)
+_NO_STATE.flags.writeable = False       # the z of an environment without a state: shared, so read-only
+
 
 class Diverged(Exception):
     """Internal: the loop ran away at time ``t`` (s); ``reason`` says how."""
@@ -182,6 +185,7 @@ class ClosedLoop:
         self._eev = getattr(plant, "_end_effector_velocity_unchecked", None) or plant.end_effector_velocity
         self._tau = controller.output if self.n_ctrl else controller
         self._env_force = self.env.raw_force
+        self._free, self._plain = self.env.free, self.size == 2 * n
         self._zero_force = np.zeros(self.task_dim)
         self._force_shape, self._tau_shape = (self.task_dim,), (n,)
 
@@ -210,17 +214,17 @@ class ClosedLoop:
         n = self.n
         q, qd = y[:n], y[n:2 * n]
         try:
-            if self.env.free:
+            if self._free:
                 f = self._zero_force
             else:
-                f = self._env_force(t, self._ee(q), self._eev(q, qd), y[self.i_env])
+                f = self._env_force(t, self._ee(q), self._eev(q, qd), y[self.i_env] if self.n_env else _NO_STATE)
                 if not (type(f) is np.ndarray and f.shape == self._force_shape):
                     f = self.env.checked(f)
             tau = self._tau(t, q, qd, f, y[self.i_ctrl]) if self.n_ctrl else self._tau(t, q, qd, f)
             if not (type(tau) is np.ndarray and tau.shape == self._tau_shape):
                 tau = self._checked_tau(tau)
             qdd = self._fd(q, qd, tau, f)
-            dy = np.concatenate((qd, qdd)) if self.size == 2 * n else self._with_states(t, y, f, qdd)
+            dy = np.concatenate((qd, qdd)) if self._plain else self._with_states(t, y, f, qdd)
         except Exception as exc:
             raise LoopError(t, exc) from exc
         if not math.isfinite(sum(dy.tolist())):   # one sum: a NaN or inf anywhere makes it non-finite
@@ -260,14 +264,14 @@ class ClosedLoop:
 
         return [on_state(g) for g in self.env.events()]
 
-    def force_magnitudes(self, t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    def force_magnitudes(self, t: np.ndarray, y: np.ndarray) -> np.ndarray | list[float]:
         """``|f_int|`` (N) at a few states, the columns of ``y`` (shape (size, k)) at times ``t`` (k,)."""
         if len(t) == 1:
             n = self.n
             y1 = y[:, 0]
             q, qd = y1[:n], y1[n:2 * n]
             f = self.env.force(t[0], self._ee(q), self._eev(q, qd), y1[self.i_env]).tolist()
-            return np.array([math.sqrt(sum([c * c for c in f]))])
+            return [math.sqrt(sum([c * c for c in f]))]
         Y = y.T
         Q, QD = Y[:, self.i_q], Y[:, self.i_qd]
         if self.env.batch:

@@ -5,8 +5,9 @@ environment's ``events()``, see ``CONTRIBUTING.md``). The search follows scipy's
 ``solve_ivp`` (sign test over each accepted step, root of ``g(t, y(t)) = 0`` on the step's interpolant by
 Brent's method, Brent 1973, ch. 4), with two additions for contacts:
 
-- the sign is also tested at interior points of the step (:data:`PROBES`), so a contact made and broken
-  within one step is not missed;
+- the sign is also tested at the middle of the step (:data:`PROBES`), and where the middle is closer to
+  zero than both ends a parabola through the three predicts whether the function crossed zero in between
+  (:func:`hidden_crossing`), so a contact made and broken within one step is not missed;
 - sign flips smaller than a round-off floor (a tiny fraction of the largest magnitude the function has
   shown) are ignored, so a function that hovers at zero in a resting contact does not chatter.
 
@@ -27,8 +28,9 @@ __all__ = ["PROBES", "Switch", "SwitchFinder", "crossed", "first_crossing", "hid
 
 EPS = float(np.finfo(float).eps)
 
-PROBES = np.array([0.25, 0.5, 0.75, 1.0])
-"""Fractions of a step at which the switching functions are tested (the last one is the step's end)."""
+PROBES = np.array([0.5, 1.0])
+"""Fractions of a step at which the switching functions are tested (the last one is the step's end). With
+the step's start these are three points: enough for the parabola of :func:`hidden_crossing`."""
 
 _FLOOR = 1e-12           # sign flips below this fraction of a function's largest magnitude are round-off
 _STALL_LIMIT = 50        # this many switches in a row that do not advance time: chatter, stop restarting
@@ -152,10 +154,10 @@ def hidden_crossing(fun: Callable[[float, np.ndarray], float], dense, times: Seq
     Examples
     --------
     >>> bump = lambda t, y: 1e-3 - (y[0] - 0.4) ** 2       # positive only for |t - 0.4| < 0.0316
-    >>> a, b, ga, gb = hidden_crossing(bump, lambda t: np.array([t]), [0.0, 0.25, 0.5, 0.75, 1.0],
-    ...                                [bump(t, [t]) for t in (0.0, 0.25, 0.5, 0.75, 1.0)], 1e-12)
+    >>> a, b, ga, gb = hidden_crossing(bump, lambda t: np.array([t]), [0.0, 0.5, 1.0],
+    ...                                [bump(t, [t]) for t in (0.0, 0.5, 1.0)], 1e-12)
     >>> a, round(b, 6), gb > 0
-    (0.25, 0.4, True)
+    (0.0, 0.4, True)
     """
     for j in range(1, len(times) - 1):
         g0, g1, g2 = values[j - 1], values[j], values[j + 1]
