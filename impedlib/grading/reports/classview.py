@@ -224,9 +224,11 @@ def _exercise_table(ls: LessonStats, hints) -> list[str]:
             hint = known.get(name)
             items.append(f"<li data-mistake='{_e(name)}'><b>{_e(name)}</b>: <span class='count'>{count}</span>"
                          + (f"<div class='hint'>{_e(hint)}</div>" if hint else "") + "</li>")
+        mistakes = f"<ol>{''.join(items)}</ol>" if items else ""
         if ex.unexplained:
-            items.append(f"<li class='note'>no catalogued mistake: <span class='count'>{ex.unexplained}</span></li>")
-        mistakes = f"<ol>{''.join(items)}</ol>" if items else "<span class='note'>none</span>"
+            mistakes += (f"<div class='note unexplained'>no catalogued mistake: <span class='count'>"
+                         f"{ex.unexplained}</span></div>")
+        mistakes = mistakes or "<span class='note'>none</span>"
         out.append(f"<tr data-exercise='{_e(ex.id)}'><td><b>{_e(ex.id)}</b> {_e(ex.title)}</td>"
                    f"<td class='num'>{_num(ex.max_score)}</td><td class='rate'>{bar}{rate_txt}</td>"
                    f"<td>{statuses}</td><td>{mistakes}</td></tr>")
