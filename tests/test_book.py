@@ -279,10 +279,10 @@ def test_download_is_the_lecture_students_run(student_site):
 
 @needs_lessons
 @pytest.mark.slow
-def test_one_search_box(student_site):
+def test_no_search_field_in_the_sidebar(student_site):
     html = (student_site / "index.html").read_text(encoding="utf-8")
-    assert html.count('class="search-button-field') == 0
-    assert html.count("search-button__button") + html.count('class="btn search-button') >= 1
+    sidebar = html[html.index('class="bd-sidebar-primary'):][:4000]  # the sidebar's opening (logo, nav)
+    assert "search-button-field" not in sidebar  # the header's search is the one search box
 
 
 @needs_lessons

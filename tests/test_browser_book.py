@@ -175,3 +175,21 @@ def test_reference_page(browser, sites, variant, path):
         _check_page(page, log, expect_math=path in ("index.html", "conventions.html"))
     finally:
         context.close()
+
+
+_VISIBLE_SEARCH_JS = """() => Array.from(document.querySelectorAll(
+    '.search-button-field, .search-button, input[type=search], form.bd-search')).filter(e => {
+  const r = e.getBoundingClientRect(), s = getComputedStyle(e);
+  return r.width > 0 && r.height > 0 && s.visibility !== 'hidden' && s.display !== 'none';
+}).length"""
+
+
+@pytest.mark.parametrize("variant", ["student", "instructor"])
+def test_one_search_box(browser, sites, variant):
+    context, page, log = _open(browser, sites[variant] + "index.html")
+    try:
+        assert page.evaluate(_VISIBLE_SEARCH_JS) == 1  # the theme's sidebar used to add a second one
+        instructor_markers = page.locator("text=### BEGIN SOLUTION").count()
+        assert instructor_markers == 0
+    finally:
+        context.close()
