@@ -6,7 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from impedlib.dynamics import PointMass
+from impedlib.controllers import PointMassImpedance
+from impedlib.plants import PointMass
 from impedlib.environments import Crank, Environment, ExternalForce, FreeSpace, Spring, Wall
 from impedlib.errors import GainError, ParameterError, ShapeError
 from impedlib.simulation import simulate
@@ -55,7 +56,6 @@ def test_damped_wall_records_only_real_contact_switches():
     # F4: approaching a damped wall from outside, k d + b d' crosses zero at d = -(b/k) d' < 0; that instant
     # used to be recorded as a "contact switch". Now every recorded time must be one where the force law
     # really changes: zero force on one side, non-zero on the other.
-    from impedlib.controllers import PointMassImpedance
 
     k, b = 1e4, 10.0
     wall = Wall(point=0.0, normal=-1.0, stiffness=k, damping=b)

@@ -6,8 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
-from impedlib.dynamics import PlanarArm, PointMass
+from impedlib.controllers import CartesianImpedance, PDGravity, PointMassImpedance
+from impedlib.plants import PlanarArm, PointMass
+from impedlib.environments import Spring, Wall
 from impedlib.errors import ParameterError, ShapeError, SimulationDivergedError, SingularConfigurationError
 from impedlib.simulation import Trajectory, simulate
 
@@ -208,9 +211,8 @@ class _RaisesLater:
 
 
 def test_error_inside_the_loop_keeps_time_and_partial_trajectory():
-    from impedlib.errors import SingularConfigurationError as Singular
 
-    with pytest.raises(Singular) as info:
+    with pytest.raises(SingularConfigurationError) as info:
         simulate(PointMass(1.0), _RaisesLater(), [0.1], [0.0], 2.0, dt=0.01)
     err = info.value
     assert 0.3 < err.time < 0.31
@@ -230,8 +232,6 @@ def test_wrong_sizes_from_controller_or_environment_are_named(controller, enviro
 
 
 def test_controller_or_environment_built_for_another_size():
-    from impedlib.controllers import PDGravity
-    from impedlib.environments import Wall
 
     arm = PlanarArm.uniform_rods(2)
     with pytest.raises(ShapeError, match="n=3"):
@@ -243,8 +243,6 @@ def test_controller_or_environment_built_for_another_size():
 @pytest.mark.parametrize("method", ["RK45", "DOP853", "BDF", "LSODA", "Radau"])
 def test_every_method_resolves_a_damped_wall(method):
     # a compliant impedance presses a 1-kg mass into a damped 1e4 N/m wall: steady force K k_w/(K + k_w) * 0.02
-    from impedlib.controllers import PointMassImpedance
-    from impedlib.environments import Wall
 
     K, k_w = 100.0, 1e4
     try:
@@ -262,8 +260,6 @@ def test_every_method_resolves_a_damped_wall(method):
 
 def test_round_off_chatter_at_contact_does_not_stall():
     # a stiff damped wall touched by a Cartesian impedance: the switching function sits at round-off level
-    from impedlib.controllers import CartesianImpedance
-    from impedlib.environments import Wall
 
     arm = PlanarArm.uniform_rods(2, length=0.5)
     q0 = np.array([0.3, 1.4])
@@ -280,7 +276,6 @@ def _event_located_wall_run(m, K, B, k_w, x_w, x_ref, x0, t_final):
     """An independent reference: solve_ivp with a terminal event at each contact switch of a one-sided
     undamped wall (free space x < x_w), the force law chosen by the mode of each segment, and the impact
     peak at the instant of deepest penetration (a non-terminal event v = 0 inside the contact)."""
-    from scipy.integrate import solve_ivp
 
     t, y, in_contact = 0.0, np.array([x0, 0.0]), False
     switches, peaks = [], []                              # peaks: (time, force) of each contact
@@ -313,8 +308,6 @@ def _event_located_wall_run(m, K, B, k_w, x_w, x_ref, x0, t_final):
 def test_impact_peak_is_found_on_the_default_grid():
     # issue 13: 3 s of a 1-kg mass under impedance control (K = 100 N/m, B = 20 N s/m) aiming 5 cm into a
     # 1e4 N/m wall at x_w = 0.3 m (lesson 08's geometry), from rest at 0.2 m
-    from impedlib.controllers import PointMassImpedance
-    from impedlib.environments import Wall
 
     m, K, B, k_w, x_w = 1.0, 100.0, 20.0, 1e4, 0.3
     switches, peaks, steady = _event_located_wall_run(m, K, B, k_w, x_w, x_w + 0.05, 0.2, 3.0)
@@ -342,7 +335,6 @@ def test_contact_made_and_broken_within_one_step():
     # a mass thrown at 1 m/s against a constant 1 N brake turns round at x = 0.5 m at t = 1 s; a soft wall
     # 0.1 mm short of that point is touched for 28 ms. Free flight is a parabola, which RK45 integrates
     # exactly, so its steps grow to about a second: the contact lies between the step's ends and probes.
-    from impedlib.environments import Wall
 
     delta, k = 1e-4, 100.0
     traj = simulate(PointMass(1.0), lambda t, x, v, f: np.array([-1.0]), [0.0], [1.0], 2.0,
@@ -359,8 +351,6 @@ def test_contact_made_and_broken_within_one_step():
 
 def test_output_grid_does_not_change_the_steps():
     # the samples are read off the steps' interpolants: a 100x denser grid gives the same steps and values
-    from impedlib.controllers import PointMassImpedance
-    from impedlib.environments import Wall
 
     def run(dt):
         return simulate(PointMass(1.0), PointMassImpedance(1.0, 100.0, 20.0, reference=0.35), [0.2], [0.0], 1.0,
@@ -377,8 +367,6 @@ def test_output_grid_does_not_change_the_steps():
 def test_recorded_signals_equal_single_evaluations():
     # tau, f_int and qdd are recomputed over all samples at once (batched where the controller and the
     # environment accept it); they must equal the single-state calls the integrator made
-    from impedlib.controllers import PDGravity
-    from impedlib.environments import Spring
 
     arm = PlanarArm.uniform_rods(2)
     ctrl = PDGravity(arm, 30.0, 5.0, [0.4, 0.3])

@@ -173,7 +173,7 @@ def hidden_crossing(fun: Callable[[float, np.ndarray], float], dense, times: Seq
         t_v = 0.5 * (t0 + t1) - d01 / (2.0 * curvature)
         if side * (g0 + d01 * (t_v - t0) + curvature * (t_v - t0) * (t_v - t1)) > 0.0:
             continue                                   # the parabola stays on one side: no excursion
-        found = minimize_scalar(lambda t: side * fun(t, dense(t)), bounds=(t0, t2), method="bounded",
+        found = minimize_scalar(lambda t, s=side: s * fun(t, dense(t)), bounds=(t0, t2), method="bounded",
                                 options={"xatol": 4 * EPS * max(1.0, abs(t2))})
         g_min = side * float(found.fun)
         if side * g_min < 0.0 and abs(g_min) > floor:
