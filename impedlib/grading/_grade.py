@@ -33,6 +33,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+# pyzmq sends large messages (a grader cell with big case inputs) through zmq.utils.garbage: load it now,
+# before runner's import guard refuses late imports
+import zmq.utils.garbage  # noqa: F401
+
 from ._kernel import Kernel
 from ._plan import (
     MIME,
