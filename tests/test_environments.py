@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from impedlib.controllers import PointMassImpedance
-from impedlib.plants import PointMass
 from impedlib.environments import Crank, Environment, ExternalForce, FreeSpace, Spring, Wall
 from impedlib.errors import GainError, ParameterError, ShapeError
+from impedlib.plants import PointMass
 from impedlib.simulation import simulate
 
 

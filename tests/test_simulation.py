@@ -9,9 +9,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from impedlib.controllers import CartesianImpedance, PDGravity, PointMassImpedance
-from impedlib.plants import PlanarArm, PointMass
 from impedlib.environments import Spring, Wall
 from impedlib.errors import ParameterError, ShapeError, SimulationDivergedError, SingularConfigurationError
+from impedlib.plants import PlanarArm, PointMass
 from impedlib.simulation import Trajectory, simulate
 
 
