@@ -24,6 +24,8 @@ a 3-link arm).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from scipy.optimize import brentq
 
@@ -506,6 +508,12 @@ def _lr_no_half(arm, traj, q_d, Kp):
     return _rise(_v_cl_series(arm, traj, q_d, Kp, factor=1.0))
 
 
+def _case_run(plant, controller, **kw):
+    """A case trajectory: ``simulate`` without the simulated objects (the grade pickles case inputs, and a
+    controller's bound model or a local force function does not pickle; the answer needs only the arrays)."""
+    return dataclasses.replace(simulate(plant, controller, **kw), controller=None, environment=None)
+
+
 _LR_SIM = {"t_final": 1.5, "dt": 0.02, "rtol": 1e-7, "atol": 1e-9}
 
 
@@ -523,7 +531,7 @@ def _lr_random(rng):
         gravity = bool(rng.random() < 0.7)
         ctrl = PDGravity(arm, Kp=Kp, Kd=Kd, target=q_d) if gravity else PD(Kp=Kp, Kd=Kd, target=q_d, wrap=True)
         cases.append(Case(name=f"random {'PD + g' if gravity else 'plain PD'} run {k + 1} ({n} links)",
-                          args=(arm, simulate(arm, ctrl, q0=q0, qd0=qd0, **_LR_SIM), q_d, Kp),
+                          args=(arm, _case_run(arm, ctrl, q0=q0, qd0=qd0, **_LR_SIM), q_d, Kp),
                           description=f"q(0) = {np.round(q0, 3)} rad, qd(0) = {np.round(qd0, 3)} rad/s, "
                                       f"q_d = {np.round(q_d, 3)} rad, Kp = {describe_matrix(Kp)} N m/rad, "
                                       f"Kd = {describe_matrix(Kd)} N m s/rad"))
@@ -548,32 +556,32 @@ def _lr_cases(rng):
     kp3, kd3 = np.diag([60.0, 30.0, 8.0]), np.diag([8.0, 4.0, 1.0])
     cases = [
         Case(name="PD + g lifts the 2-link arm from hanging",
-             args=(arm, simulate(arm, pdg, q0=[-np.pi / 2, 0.0], qd0=[0.0, 0.0], **kw), q_d, Kp),
+             args=(arm, _case_run(arm, pdg, q0=[-np.pi / 2, 0.0], qd0=[0.0, 0.0], **kw), q_d, Kp),
              description="q(0) = (-pi/2, 0) rad at rest, q_d = (pi/4, pi/3) rad, Kp = diag(30, 10) N m/rad, "
                          "Kd = diag(4, 1) N m s/rad, 1.5 s sampled every 0.02 s"),
         Case(name="plain PD (no gravity compensation) lets the arm sag",
-             args=(arm, simulate(arm, PD(Kp=Kp, Kd=Kd, target=q_d, wrap=True), q0=q_d, qd0=[0.0, 0.0], **kw),
+             args=(arm, _case_run(arm, PD(Kp=Kp, Kd=Kd, target=q_d, wrap=True), q0=q_d, qd0=[0.0, 0.0], **kw),
                    q_d, Kp),
              description="starts at the target at rest; gravity does work on the closed loop, so V_CL rises"),
         Case(name="PD + g, a push on the hand",
-             args=(arm, simulate(arm, pdg, q0=q_d, qd0=[0.0, 0.0], environment=ExternalForce(push), **kw),
+             args=(arm, _case_run(arm, pdg, q0=q_d, qd0=[0.0, 0.0], environment=ExternalForce(push), **kw),
                    q_d, Kp),
              description="f_int = (0, -8) N for 0.3 s < t < 0.6 s, starting at the target at rest"),
         Case(name="PD + g, starting 4 rad from the target",
-             args=(arm, simulate(arm, pdg, q0=q_d + np.array([4.0, 0.0]), qd0=[0.0, 0.0], **kw), q_d, Kp),
+             args=(arm, _case_run(arm, pdg, q0=q_d + np.array([4.0, 0.0]), qd0=[0.0, 0.0], **kw), q_d, Kp),
              description="q1(0) - q1_d = 4 rad (wrapped -2.28 rad): the arm goes the short way round"),
         Case(name="tip-mass arm, full Kp, joint 1 crosses the seam",
-             args=(tip, simulate(tip, PDGravity(tip, Kp=_KP_FULL, Kd=np.diag([1.0, 0.5]), target=tq),
+             args=(tip, _case_run(tip, PDGravity(tip, Kp=_KP_FULL, Kd=np.diag([1.0, 0.5]), target=tq),
                                  q0=tq + np.array([2.9, -0.6]), qd0=[12.0, 0.0], **kw), tq, _KP_FULL),
              description="e(0) = (2.9, -0.6) rad, qd1(0) = 12 rad/s, Kp = [[60, 12], [12, 25]] N m/rad: the "
                          "wrapped spring energy jumps when e1 passes pi"),
         Case(name="plain PD on the pendulum, started 3 rad away",
-             args=(pendulum, simulate(pendulum, PD(Kp=np.array([[4.0]]), Kd=np.array([[0.6]]), target=[0.5],
+             args=(pendulum, _case_run(pendulum, PD(Kp=np.array([[4.0]]), Kd=np.array([[0.6]]), target=[0.5],
                                                    wrap=True), q0=[3.5], qd0=[0.0], **kw),
                    np.array([0.5]), np.array([[4.0]])),
              description="n = 1, q(0) = 3.5 rad, q_d = 0.5 rad, Kp = [[4]] N m/rad, Kd = [[0.6]] N m s/rad"),
         Case(name="PD + g on the 3-link arm, joint 1 wraps",
-             args=(three, simulate(three, PDGravity(three, Kp=kp3, Kd=kd3, target=q3),
+             args=(three, _case_run(three, PDGravity(three, Kp=kp3, Kd=kd3, target=q3),
                                    q0=q3 + np.array([3.6, 0.5, 0.0]), qd0=[0.0, 0.0, 2.0], **kw), q3, kp3),
              description="n = 3, e(0) = (3.6, 0.5, 0) rad, Kp = diag(60, 30, 8) N m/rad, "
                          "Kd = diag(8, 4, 1) N m s/rad"),
@@ -584,7 +592,7 @@ def _lr_cases(rng):
     kd = rng.uniform(1.0, 6.0, size=2)
     ctrl = PDGravity(arm, Kp=np.diag(kp), Kd=np.diag(kd), target=q_d)
     cases.append(Case(name="random PD + g run",
-                      args=(arm, simulate(arm, ctrl, q0=q0, qd0=qd0, **kw), q_d, np.diag(kp)),
+                      args=(arm, _case_run(arm, ctrl, q0=q0, qd0=qd0, **kw), q_d, np.diag(kp)),
                       description=f"q(0) = {np.round(q0, 3)} rad, qd(0) = {np.round(qd0, 3)} rad/s, "
                                   f"Kp = diag{tuple(np.round(kp, 2))}, Kd = diag{tuple(np.round(kd, 2))}"))
     return cases
