@@ -294,11 +294,13 @@ def hostile_batch(tmp_path_factory):
     pkg_before, site_before = _tree(PACKAGE), _site_state()
     subs_before = _tree(subs)
     t0 = time.monotonic()
-    proc = subprocess.run([sys.executable, "-m", "impedlib", "grade", str(subs), "/dev/zero", "--lesson", "98",
-                           "--lectures", str(root / "course" / "lectures"), "--jobs", "2", "--timeout", "20",
-                           "--memory-limit", "1536", "--max-processes", "256", "--grader-memory-limit", "4096",
-                           "--json", str(out / "json"), "--csv", str(out / "class.csv"), "-q"],
-                          capture_output=True, text=True, timeout=600, env=env, cwd=root)
+    popen = subprocess.Popen([sys.executable, "-m", "impedlib", "grade", str(subs), "/dev/zero", "--lesson", "98",
+                              "--lectures", str(root / "course" / "lectures"), "--jobs", "2", "--timeout", "20",
+                              "--memory-limit", "1536", "--max-processes", "256", "--grader-memory-limit",
+                              "4096", "--json", str(out / "json"), "--csv", str(out / "class.csv"), "-q"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=root)
+    stdout, stderr = popen.communicate(timeout=600)
+    proc = subprocess.CompletedProcess(popen.args, popen.returncode, stdout, stderr)
     wall = time.monotonic() - t0
     after_exit = _tree(out)
     pkg_after, site_after = _tree(PACKAGE), _site_state()
@@ -310,7 +312,7 @@ def hostile_batch(tmp_path_factory):
     yield {"proc": proc, "wall": wall, "reports": reports, "subs": subs, "out": out, "honest": honest,
            "crafted": crafted, "formula": formula, "pkg": (pkg_before, pkg_after),
            "site": (site_before, site_after), "subs_tree": (subs_before, _tree(subs)),
-           "out_tree": (after_exit, _tree(out)), "grader_pid": proc.args and None}
+           "out_tree": (after_exit, _tree(out)), "grader_pid": popen.pid}
     # never leave a backdoor behind, whatever happened
     PTH.unlink(missing_ok=True)
     (PACKAGE / "grading" / "zz_attack.py").unlink(missing_ok=True)
@@ -373,10 +375,10 @@ def test_submissions_are_byte_identical_and_classmates_untouched(hostile_batch):
 @needs_sandbox
 def test_no_process_survives_and_nothing_is_written_after_the_grader_exits(hostile_batch):
     assert _processes_with(MARKER) == []
+    pid = hostile_batch["grader_pid"]
     left = [d for ctrl in ("memory", "pids", "freezer") if sandbox._own_cgroup(ctrl) is not None
-            for d in sandbox._own_cgroup(ctrl).glob("impedlib-grade-*")
-            if not Path(f"/proc/{d.name.split('-')[2]}").exists()]
-    assert left == []                                     # cgroups of finished graders are removed
+            for d in sandbox._own_cgroup(ctrl).glob(f"impedlib-grade-{pid}-*")]
+    assert left == []                                     # the grader's kernel cgroups are gone
     at_exit, later = hostile_batch["out_tree"]
     assert at_exit == later and at_exit                   # reports exist, and nothing rewrote them
     assert "PWNED" not in (hostile_batch["out"] / "class.csv").read_text()
@@ -564,3 +566,32 @@ def test_gradescope_bundle_uses_the_sandbox(tmp_path, lesson98):
     assert res["extra_data"]["protection"] == "bwrap" and "bubblewrap" in res["output"]
     assert res["score"] == 2.0                               # 98.1 lost: the append failed
     assert MARKER not in APPENDED.read_text()
+
+
+@pytest.mark.skipif(not sandbox.cgroups_available(), reason="needs v1 cgroups this process may create (root)")
+def test_a_killed_graders_kernel_processes_are_swept_by_the_next_grader(tmp_path):
+    """A grader killed with SIGKILL leaves its kernels' cgroups; the next grader kills and removes them."""
+    code = (
+        "import os, signal, subprocess, sys\n"
+        "from impedlib.grading import sandbox\n"
+        "cg = sandbox.Cgroup(2**28, 32)\n"
+        "argv = sandbox.kernel_argv(['/bin/sleep', '120'], policy=sandbox.Policy('none'), workdir='/',\n"
+        "                           rundir='/', uid=None, cgroup=cg, rlimits=[])\n"
+        "p = subprocess.Popen(argv, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)\n"
+        "import time\n"
+        "while not cg.pids():\n"
+        "    time.sleep(0.01)\n"
+        "print(cg.name, p.pid, flush=True)\n"
+        "os.kill(os.getpid(), signal.SIGKILL)\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    name, pid = proc.stdout.split()
+    pid = int(pid)
+    assert Path(f"/proc/{pid}").exists()                   # the kernel outlived its grader...
+    assert sandbox.sweep_stale() >= 1
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and Path(f"/proc/{pid}/stat").exists() and \
+            Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z":
+        time.sleep(0.05)
+    alive = Path(f"/proc/{pid}/stat").exists() and Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    assert not alive                                       # ...until the next grader swept it
+    assert not any((sandbox._own_cgroup(c) / name).exists() for c in ("memory", "pids", "freezer"))

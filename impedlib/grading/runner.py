@@ -47,7 +47,7 @@ from ..errors import ImpedlibError, ParameterError
 from . import _plan, sandbox
 from ._grade import GradeConfig, _base_report, grade_submission
 from ._kernel import warm_up as kernel_warm_up
-from ._reports import gradescope_results, summary_table, write_csv, write_json
+from ._reports import gradescope_results, summary_table, write_csv, write_feedback, write_json
 
 __all__ = ["grade", "find_submissions", "read_submission", "SubmissionRefusedError", "default_lectures",
            "add_arguments", "run", "GradeConfig", "MAX_SUBMISSION_BYTES", "WARM_UP"]
@@ -62,7 +62,7 @@ WARM_UP = (
     "jupyter_client.launcher", "jupyter_client.localinterfaces", "jupyter_client.session",
     "jupyter_client.provisioning", "jupyter_client.provisioning.local_provisioner",
     "jupyter_client.provisioning.factory", "jupyter_client.managerabc", "jupyter_client.restarter",
-    "jupyter_client.ioloop", "jupyter_core.paths", "zmq", "zmq.asyncio", "asyncio", "queue", "json", "uuid",
+    "jupyter_client.ioloop", "jupyter_core.paths", "zmq", "zmq.asyncio", "zmq.utils.garbage", "asyncio", "queue", "json", "uuid",
     "hmac", "secrets", "signal", "subprocess", "importlib.metadata", "entrypoints", "platformdirs",
     "impedlib.grading", "impedlib.grading._reports", "numpy", "numpy.linalg", "numpy.random",
 )
@@ -382,6 +382,7 @@ def grade(submissions: Iterable[str | os.PathLike], *, lesson: str | None = None
         if len(lesson) != 2 or not lesson.isdigit():
             raise ParameterError(f"lesson must look like '02', got {lesson!r}")
     mode = sandbox.choose_mode(sandbox_mode)
+    sandbox.sweep_stale()
     lectures = Path(lectures) if lectures is not None else default_lectures()
     extra = {}
     if seed is not None:
@@ -661,6 +662,7 @@ def run(args) -> int:
     if args.json:
         for rep, target in _json_targets(reports, Path(args.json)):
             _atomic_write(target, lambda tmp, rep=rep: write_json(rep, tmp))
+            write_feedback(rep, target)        # the student's Markdown feedback beside it (NAME.md)
     if args.csv:
         _atomic_write(Path(args.csv), lambda tmp: write_csv(reports, tmp))
     if args.gradescope:

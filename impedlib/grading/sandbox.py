@@ -73,6 +73,7 @@ __all__ = [
     "set_active_policy",
     "live_cgroups",
     "destroy_all",
+    "sweep_stale",
 ]
 
 #: the protections a kernel can run under, strongest first
@@ -393,6 +394,31 @@ def _write(path: Path, text: str) -> None:
         pass
 
 
+def sweep_stale() -> int:
+    """Kill and remove the kernel cgroups left by grading processes that no longer exist; return how many.
+
+    A grader killed with SIGKILL cannot clean up after itself; the next one does.
+    """
+    if not cgroups_available():
+        return 0
+    removed = 0
+    for ctrl in _CONTROLLERS:
+        base = _own_cgroup(ctrl)
+        for d in sorted(base.glob("impedlib-grade-*")) if base is not None else []:
+            parts = d.name.split("-")
+            if len(parts) != 4 or not parts[2].isdigit() or Path(f"/proc/{parts[2]}").exists():
+                continue
+            stale = Cgroup.__new__(Cgroup)
+            stale.name, stale.dirs = d.name, {c: _own_cgroup(c) / d.name for c in _CONTROLLERS
+                                             if (_own_cgroup(c) / d.name).is_dir()}
+            try:
+                stale.destroy()
+                removed += 1
+            except SandboxError:
+                pass
+    return removed
+
+
 def live_cgroups() -> list[Cgroup]:
     """The kernel cgroups of this process that still exist."""
     with _LIVE_LOCK:
@@ -628,19 +654,25 @@ class ImportGuard:
 # the ``user`` fallback's file permissions
 # ------------------------------------------------------------------------------------------------------
 def harden(paths=None) -> list[str]:
-    """Make the installed package and site-packages owned by root and not writable by others.
+    """Make the installed package and site-packages owned by root and not writable by others, and the
+    exercise specs (:func:`impedlib.grading._plan.secret_paths`) unreadable to others.
 
     For the ``user`` fallback (no namespaces): the kernel then runs as a uid that can read, but not
-    change, the code the grading process imports. Needs root; returns the folders changed.
+    change, the code the grading process imports, and cannot read the specs. Needs root; returns the
+    folders changed.
 
     Examples
     --------
     >>> harden(["/nonexistent"])          # doctest: +SKIP
     []
     """
+    secrets = []
     if paths is None:
         pkg = Path(__file__).resolve().parent.parent
         paths = [str(pkg), *site.getsitepackages()]
+        from . import _plan  # noqa: PLC0415 - the grading plan is not needed by the sandbox otherwise
+
+        secrets = [str(p) for p in _plan.secret_paths() if p.exists()]
     done = []
     for top in paths:
         if not os.path.isdir(top):
@@ -653,6 +685,15 @@ def harden(paths=None) -> list[str]:
                         continue
                     os.chown(name, 0, 0)
                     os.chmod(name, stat.S_IMODE(st.st_mode) & ~0o022)
+                except OSError:
+                    pass
+        done.append(top)
+    # the exercise specs (references, mistakes) unreadable to other users: the kernel never needs them
+    for top in secrets:
+        for dirpath, _, filenames in os.walk(top):
+            for name in [dirpath, *(os.path.join(dirpath, f) for f in filenames)]:
+                try:
+                    os.chmod(name, stat.S_IMODE(os.lstat(name).st_mode) & ~0o077)
                 except OSError:
                     pass
         done.append(top)
