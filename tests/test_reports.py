@@ -349,14 +349,18 @@ def test_graded_folders_keep_the_student_and_render(graded_class, tmp_path):
     assert by_student["bob"][col["98.1 status"]] == "failed" and by_student["bob"][col["98.1 mistake"]]
     assert by_student["ann"][col["total"]] == "4"
     assert not [c for r in rows for c in r if c.startswith(FORMULA_START)]
-    proc = _cli("report", out / "json", "--html", tmp_path / "class.html", "--feedback", "-q")
+    # grade wrote each student's Markdown feedback beside their JSON
+    jsons = sorted((out / "json").glob("*.json"))
+    assert len(jsons) == 3
+    for j in jsons:
+        assert j.with_suffix(".md").read_text() == rp.feedback_markdown(json.loads(j.read_text()))
+    proc = _cli("report", out / "json", "--html", tmp_path / "class.html", "-q")
     assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == ""
     page = (tmp_path / "class.html").read_text()
     row = re.search(r"<tr data-exercise='98.1'>(.*?)</tr>", page, flags=re.S).group(1)
     assert "67% (2/3)" in row
     mistake = by_student["bob"][col["98.1 mistake"]]
     assert f"<span class='count'>1</span>" in row and mistake in row
-    mds = sorted((out / "json").glob("*.md"))
-    assert len(mds) == 3
-    bob = next(p for p in mds if "bob" in p.name).read_text()
+    bob = next(p for p in jsons if "bob" in p.name).with_suffix(".md").read_text()
     assert bob.startswith("# Feedback for bob: lesson 98") and "Score: 2 / 4 points" in bob

@@ -88,7 +88,8 @@ def feedback_markdown(report: dict) -> str:
 
 
 def feedback_path(json_path: str | os.PathLike) -> Path:
-    """Where the Markdown feedback of the report ``json_path`` goes: beside it, ``.md`` for ``.json``.
+    """Where the Markdown feedback of the report ``json_path`` goes: beside it, ``.md`` for ``.json``
+    (another suffix is kept and ``.md`` added, so the feedback never replaces the report).
 
     Parameters
     ----------
@@ -101,10 +102,11 @@ def feedback_path(json_path: str | os.PathLike) -> Path:
 
     Examples
     --------
-    >>> feedback_path("out/ann.json").as_posix()
-    'out/ann.md'
+    >>> feedback_path("out/ann.json").as_posix(), feedback_path("out/ann.md").as_posix()
+    ('out/ann.md', 'out/ann.md.md')
     """
-    return Path(json_path).with_suffix(".md")
+    path = Path(json_path)
+    return path.with_suffix(".md") if path.suffix.lower() == ".json" else path.with_name(path.name + ".md")
 
 
 def write_feedback(report: dict, json_path: str | os.PathLike) -> Path:
