@@ -74,12 +74,11 @@ class ContactRecorder:
         self._steps: list[tuple[float, float, object, np.ndarray]] = []   # (t_old, t_end, dense, probe times)
         self._best = (0.0, t, -1, -1)                                      # (|f|, t, step index, probe index)
 
-    def observe(self, dense, t_old: float, t_end: float, ts: np.ndarray, ys: np.ndarray) -> None:
-        """Take in one accepted step ``[t_old, t_end]`` with the state ``ys`` (size, k) at probe times ``ts``."""
+    def observe(self, dense, t_old: float, t_end: float, ts: np.ndarray, mags) -> None:
+        """Take in one accepted step ``[t_old, t_end]`` with ``|f_int|`` (N) ``mags`` at times ``ts`` in it."""
         self._steps.append((t_old, t_end, dense, ts))
         if len(ts) == 0:
             return
-        mags = self.magnitudes(ts, ys)
         j = 0 if len(mags) == 1 else int(np.argmax(mags))
         if mags[j] > self._best[0]:
             self._best = (float(mags[j]), float(ts[j]), len(self._steps) - 1, j)

@@ -71,6 +71,8 @@ class _Samples:
 
     def fill(self, dense, t_end: float, *, last: bool = False) -> None:
         """Samples up to ``t_end`` (s) from ``dense``; all remaining samples if ``last``."""
+        if not (last or self.due(t_end)):
+            return
         stop = len(self.grid) if last else int(np.searchsorted(self.grid, t_end, side="right"))
         if stop > self.filled:
             times = np.minimum(self.grid[self.filled:stop], t_end)
@@ -103,7 +105,8 @@ def integrate(loop: ClosedLoop, y0: np.ndarray, grid: np.ndarray, t0: float, t_f
         try:
             solver = solver_class(loop.derivative, t_start, y_start, t_final, rtol=rtol, atol=atol,
                                   max_step=max_step)
-            switch, t_start, y_start, steps = _segment(solver, samples, switches, contacts, divergence_limit)
+            switch, t_start, y_start, steps = _segment(solver, loop, samples, switches, contacts,
+                                                           divergence_limit)
         except Diverged as exc:
             diverged, steps = exc, getattr(exc, "steps", 0)
         except LoopError as exc:
@@ -127,7 +130,7 @@ def integrate(loop: ClosedLoop, y0: np.ndarray, grid: np.ndarray, t0: float, t_f
                failure=failure)
 
 
-def _segment(solver, samples: _Samples, switches: SwitchFinder,
+def _segment(solver, loop: ClosedLoop, samples: _Samples, switches: SwitchFinder,
              contacts: ContactRecorder | None, divergence_limit: float):
     """Step ``solver`` until the end of the run or the next switch.
 
@@ -159,7 +162,7 @@ def _segment(solver, samples: _Samples, switches: SwitchFinder,
                 ts, ys, switch = np.array([t_new]), y_new[:, None], None
             if switch is None:
                 samples.fill(dense, t_new, last=solver.status == "finished")
-                contacts.observe(dense, t_old, t_new, ts[-1:], ys[:, -1:])
+                contacts.observe(dense, t_old, t_new, ts[-1:], [loop.force_magnitude(t_new, y_new)])
                 continue
             y_switch = dense(switch.t)
             if switch.t > t_old:
@@ -168,7 +171,7 @@ def _segment(solver, samples: _Samples, switches: SwitchFinder,
                 if not np.any(keep):
                     ts = np.array([0.5 * (t_old + switch.t)])
                     ys, keep = dense(ts), np.array([True])
-                contacts.observe(dense, t_old, switch.t, ts[keep], ys[:, keep])
+                contacts.observe(dense, t_old, switch.t, ts[keep], loop.force_magnitudes(ts[keep], ys[:, keep]))
             return switch, switch.t, y_switch, steps
     except (Diverged, LoopError) as exc:
         exc.steps = steps

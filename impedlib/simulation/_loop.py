@@ -186,6 +186,7 @@ class ClosedLoop:
         self._tau = controller.output if self.n_ctrl else controller
         self._env_force = self.env.raw_force
         self._free, self._plain = self.env.free, self.size == 2 * n
+        self._last: tuple = (None, None, None)
         self._zero_force = np.zeros(self.task_dim)
         self._force_shape, self._tau_shape = (self.task_dim,), (n,)
 
@@ -227,6 +228,7 @@ class ClosedLoop:
             dy = np.concatenate((qd, qdd)) if self._plain else self._with_states(t, y, f, qdd)
         except Exception as exc:
             raise LoopError(t, exc) from exc
+        self._last = (t, y, f)                   # an explicit RK step ends with an evaluation at its end
         if not math.isfinite(sum(dy.tolist())):   # one sum: a NaN or inf anywhere makes it non-finite
             raise Diverged(t, "the state derivative became non-finite")
         return dy
@@ -263,6 +265,15 @@ class ClosedLoop:
             return switching
 
         return [on_state(g) for g in self.env.events()]
+
+    def force_magnitude(self, t: float, y: np.ndarray) -> float:
+        """``|f_int|`` (N) at one state, from the right-hand side's last evaluation if it was at ``(t, y)``."""
+        last_t, last_y, f = self._last
+        if not (last_y is y and last_t == t):
+            n = self.n
+            q, qd = y[:n], y[n:2 * n]
+            f = self.env.force(t, self._ee(q), self._eev(q, qd), y[self.i_env])
+        return math.sqrt(sum([c * c for c in f.tolist()]))
 
     def force_magnitudes(self, t: np.ndarray, y: np.ndarray) -> np.ndarray | list[float]:
         """``|f_int|`` (N) at a few states, the columns of ``y`` (shape (size, k)) at times ``t`` (k,)."""
