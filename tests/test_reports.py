@@ -23,7 +23,6 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
-from markdown_it import MarkdownIt
 
 from impedlib.errors import ImpedlibError, ParameterError
 from impedlib.grading import reports as rp
@@ -149,7 +148,9 @@ def test_summary_is_grouped_per_lesson_and_never_averages_across_lessons():
 
 
 def _render(md: str) -> str:
-    return MarkdownIt("commonmark").enable("table").render(md)
+    """Markdown rendered by markdown-it-py (the book's Markdown parser, through myst)."""
+    markdown_it = pytest.importorskip("markdown_it")
+    return markdown_it.MarkdownIt("commonmark").render(md)
 
 
 def test_feedback_markdown_shows_score_and_every_exercise_feedback_verbatim():
@@ -361,6 +362,6 @@ def test_graded_folders_keep_the_student_and_render(graded_class, tmp_path):
     row = re.search(r"<tr data-exercise='98.1'>(.*?)</tr>", page, flags=re.S).group(1)
     assert "67% (2/3)" in row
     mistake = by_student["bob"][col["98.1 mistake"]]
-    assert f"<span class='count'>1</span>" in row and mistake in row
+    assert mistake and re.search(f"data-mistake='{re.escape(mistake)}'><b>[^<]*</b>: <span class='count'>1</span>", row)
     bob = next(p for p in jsons if "bob" in p.name).with_suffix(".md").read_text()
     assert bob.startswith("# Feedback for bob: lesson 98") and "Score: 2 / 4 points" in bob

@@ -157,13 +157,14 @@ def write_csv(reports: list[dict], path: str | os.PathLike | None = None) -> str
 
     Examples
     --------
-    >>> rep = {"student": "ann", "name": "02_x", "lesson": "02", "status": "graded", "score": 2.0,
-    ...        "max_score": 3.0, "error": None, "exercises": [
-    ...        {"id": "02.1", "score": 2.0, "status": "passed"},
-    ...        {"id": "02.2", "score": 0.0, "status": "failed", "mistake": "sign"}]}
+    >>> rep = {"student": "ann", "name": "02_x", "lesson": "02", "status": "graded", "score": 0.0,
+    ...        "max_score": 2.0, "error": None, "exercises": [
+    ...        {"id": "02.1", "score": 0.0, "status": "failed", "mistake": "sign"}]}
     >>> print(write_csv([rep]).strip())
-    student,submission,lesson,status,02.1 points,02.1 status,02.1 mistake,02.2 points,02.2 status,02.2 mistake,total,max_score,error
-    ann,02_x,02,graded,2,passed,,0,failed,sign,2,3,
+    student,submission,lesson,status,02.1 points,02.1 status,02.1 mistake,total,max_score,error
+    ann,02_x,02,graded,0,failed,sign,0,2,
+    >>> write_csv([dict(rep, student="=1+1")]).splitlines()[1][:5]
+    "'=1+1"
     """
     cols = exercise_columns(reports)
     buf = io.StringIO()
