@@ -81,8 +81,11 @@ class _Samples:
 
 
 def _exceeds(y: np.ndarray, limit: float) -> bool:
-    """True when a component of ``y`` is not finite or larger in magnitude than ``limit``."""
-    return not float(np.abs(y).max()) < limit
+    """True when a component of ``y`` is larger in magnitude than ``limit`` (or infinite).
+
+    A NaN cannot reach the state unnoticed: the right-hand side refuses a non-finite derivative first.
+    """
+    return not max(map(abs, y.tolist())) < limit
 
 
 def integrate(loop: ClosedLoop, y0: np.ndarray, grid: np.ndarray, t0: float, t_final: float, *, method: str,

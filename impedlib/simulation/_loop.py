@@ -216,7 +216,7 @@ class ClosedLoop:
         q, qd = y[:n], y[n:2 * n]
         try:
             if self._free:
-                f = self._zero_force
+                f = self._zero_force             # the controller measures zeros; the plant is given None
             else:
                 f = self._env_force(t, self._ee(q), self._eev(q, qd), y[self.i_env] if self.n_env else _NO_STATE)
                 if not (type(f) is np.ndarray and f.shape == self._force_shape):
@@ -224,7 +224,7 @@ class ClosedLoop:
             tau = self._tau(t, q, qd, f, y[self.i_ctrl]) if self.n_ctrl else self._tau(t, q, qd, f)
             if not (type(tau) is np.ndarray and tau.shape == self._tau_shape):
                 tau = self._checked_tau(tau)
-            qdd = self._fd(q, qd, tau, f)
+            qdd = self._fd(q, qd, tau, None if self._free else f)     # None: no J^T f_int term to compute
             dy = np.concatenate((qd, qdd)) if self._plain else self._with_states(t, y, f, qdd)
         except Exception as exc:
             raise LoopError(t, exc) from exc
