@@ -218,6 +218,7 @@ def _run_plan(plan: Plan, specs: dict, cases: dict, entries: dict, config: Grade
     bad: set[str] = set()        # exercises whose cell timed out or crashed: never replayed
     cell_error: dict[str, str] = {}
     bad_cells: set[int] = set()   # cells that killed the kernel or timed out: never replayed
+    spent: dict[str, float] = {}  # seconds each exercise's cells took (its budget covers them and the grader)
     try:
         # only a copy of the submission sits in the kernel's working directory
         (Path(workdir) / "submission.ipynb").write_bytes(data)
@@ -249,7 +250,9 @@ def _run_plan(plan: Plan, specs: dict, cases: dict, entries: dict, config: Grade
                 continue
             spec = specs[ex]
             if step.kind == "exercise":
-                out = kernel.run(step.source or "", min(config.timeout, remaining))
+                started = time.monotonic()
+                out = kernel.run(step.source or "", max(0.5, min(config.timeout - spent.get(ex, 0.0), remaining)))
+                spent[ex] = spent.get(ex, 0.0) + time.monotonic() - started
                 if out.dropped:
                     report["notes"].append(f"exercise {ex}: {out.dropped} characters of output beyond the first "
                                            f"{config.output_budget} were dropped")
@@ -265,10 +268,11 @@ def _run_plan(plan: Plan, specs: dict, cases: dict, entries: dict, config: Grade
                     continue
                 cell_error[ex] = out.error if out.status == "error" else ""
                 continue
-            # grader step: its own budget, like an exercise cell
+            # grader step: what is left of the exercise's budget (its cells + collecting its answers)
             left = notebook_deadline - time.monotonic()
-            budget = max(0.5, min(config.timeout, left))
-            by_notebook = left < config.timeout
+            own = config.timeout - spent.get(ex, 0.0)
+            budget = max(0.5, min(own, left))
+            by_notebook = left < own
             out = kernel.run(_grader_cell(ex, spec, cases[ex], nonce), budget)
             if out.status in ("dead", "timeout"):
                 _fatal(ex, spec, out, entries, "your answer (called on the grading cases)", by_notebook, config)
