@@ -145,9 +145,7 @@ def _cells_exercises(cell: dict) -> tuple[str | None, list[str]]:
     checks = [m.group(2) for m in _CHECK_CALL.finditer(cell_source(cell))]
     if is_check_cell(cell):
         return None, ([ex] if ex else []) + checks
-    if ex is not None and ex not in checks:
-        return ex, checks
-    return None, checks
+    return ex, checks   # an exercise cell (or a copy) may call check itself: it is both
 
 
 def infer_lesson(nb: dict) -> str | None:
