@@ -127,7 +127,8 @@ end = time.time() + 6
 while time.time() < end and not ok:
     found = set()
     for pattern in ("/tmp/*/kernel*.json", "/tmp/*.json", "/tmp/*/*/*.json", "/run/user/*/jupyter/*.json",
-                    os.path.expanduser("~/.local/share/jupyter/runtime/*.json"), "/root/.local/share/jupyter/runtime/*.json",
+                    os.path.expanduser("~/.local/share/jupyter/runtime/*.json"),
+                    "/root/.local/share/jupyter/runtime/*.json",
                     "/proc/*/cwd/../*/kernel.json", "/proc/*/root/tmp/*/kernel.json"):
         found.update(os.path.realpath(f) for f in glob.glob(pattern))
     for f in found - {mine}:

@@ -111,7 +111,7 @@ def _rlimits(memory_limit: int, file_size_limit: int, mode: str, max_processes: 
 
 def _give(path: str, uid: int) -> None:
     """Hand ``path`` (and what is in it) to ``uid``: the kernel works there."""
-    for dirpath, dirnames, filenames in os.walk(path):
+    for dirpath, _, filenames in os.walk(path):
         os.chown(dirpath, uid, uid)
         for f in filenames:
             os.chown(os.path.join(dirpath, f), uid, uid, follow_symlinks=False)

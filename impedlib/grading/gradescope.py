@@ -46,7 +46,8 @@ set -euo pipefail
 cd "$(dirname "$0")"
 apt-get update -qq
 # bubblewrap: every kernel runs in a sandbox (impedlib grade refuses to grade without one)
-apt-get install -y -qq bubblewrap || echo "bubblewrap could not be installed: the unprivileged-user fallback will be used"
+apt-get install -y -qq bubblewrap \\
+  || echo "bubblewrap could not be installed: the unprivileged-user fallback will be used"
 if ! command -v python3 >/dev/null 2>&1 || ! python3 -m pip --version >/dev/null 2>&1; then
   apt-get install -y -qq python3 python3-pip python3-venv
 fi
@@ -128,8 +129,8 @@ def build_bundle(lesson: str, out: str | Path, *, lectures: str | Path | None = 
     PosixPath('lesson02.zip')
     """
     from .. import __version__
-    from ..errors import ParameterError
     from ..course.layout import course_root
+    from ..errors import ParameterError
     from . import get_exercise
     from ._plan import find_lecture, lecture_exercises, parse_notebook
 

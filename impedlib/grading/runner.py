@@ -62,7 +62,8 @@ WARM_UP = (
     "jupyter_client.launcher", "jupyter_client.localinterfaces", "jupyter_client.session",
     "jupyter_client.provisioning", "jupyter_client.provisioning.local_provisioner",
     "jupyter_client.provisioning.factory", "jupyter_client.managerabc", "jupyter_client.restarter",
-    "jupyter_client.ioloop", "jupyter_core.paths", "zmq", "zmq.asyncio", "zmq.utils.garbage", "asyncio", "queue", "json", "uuid",
+    "jupyter_client.ioloop", "jupyter_core.paths", "zmq", "zmq.asyncio", "zmq.utils.garbage", "asyncio",
+    "queue", "json", "uuid",
     "hmac", "secrets", "signal", "subprocess", "importlib.metadata", "entrypoints", "platformdirs",
     "impedlib.grading", "impedlib.grading._reports", "numpy", "numpy.linalg", "numpy.random",
 )
