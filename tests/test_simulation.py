@@ -187,6 +187,7 @@ def test_non_finite_controller_output_is_divergence():
         ({"t_final": 0.0}, ParameterError, "t_final"),
         ({"t_final": float("nan")}, ParameterError, "t_final"),
         ({"method": "Euler"}, ParameterError, "method"),
+        ({"max_step": 0.0}, ParameterError, "max_step"),
         ({"dt": -0.1}, ParameterError, "dt"),
         ({"t_eval": [0.5, 0.2]}, ParameterError, "t_eval"),
         ({"environment": 3.0}, ParameterError, "environment"),

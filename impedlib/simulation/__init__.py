@@ -194,7 +194,7 @@ def simulate(plant, controller, q0, qd0, t_final: float, environment=None, *, dt
     (100.0, 0.01)
     """
     q0, qd0, t0, t_final = _check_state_and_span(plant, q0, qd0, t0, t_final)
-    _check_options(method, rtol, atol, divergence_limit, max_events)
+    _check_options(method, rtol, atol, max_step, divergence_limit, max_events)
     grid = _sample_grid(t0, t_final, dt, t_eval)
 
     loop = ClosedLoop(plant, controller, environment)
@@ -236,12 +236,14 @@ def _check_state_and_span(plant, q0, qd0, t0, t_final):
     return q0, qd0, float(t0), float(t_final)
 
 
-def _check_options(method, rtol, atol, divergence_limit, max_events) -> None:
-    """The integrator's name and tolerances, the divergence limit and the switch budget."""
+def _check_options(method, rtol, atol, max_step, divergence_limit, max_events) -> None:
+    """The integrator's name, tolerances and step bound, the divergence limit and the switch budget."""
     if method not in SOLVERS:
         raise ParameterError(f"method must be one of {', '.join(SOLVERS)}, got {method!r}")
     if not (rtol > 0 and atol > 0):
         raise ParameterError(f"rtol and atol must be positive, got rtol={rtol!r}, atol={atol!r}")
+    if not max_step > 0:
+        raise ParameterError(f"max_step must be a positive number of seconds (or inf), got {max_step!r}")
     if not divergence_limit > 0:
         raise ParameterError(f"divergence_limit must be positive, got {divergence_limit!r}")
     if isinstance(max_events, bool) or not isinstance(max_events, (int, np.integer)) or max_events < 1:

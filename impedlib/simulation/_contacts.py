@@ -4,8 +4,9 @@ A sample grid of 10 ms misses the impact peak of a stiff wall: the peak lasts a 
 therefore watches the contact force inside every step, on the step's interpolant, and records each contact's
 peak. A *contact* is a stretch of the run between two switches of the environment's force law (or the start
 or end of the run) over which the force is not zero everywhere. Its peak ``|f_int|`` is first taken at the
-probe points of each step (:data:`impedlib.simulation._switches.PROBES`), then refined by a bounded Brent
-maximisation on the dense output between the best probe's neighbours.
+end of each step (the right-hand side's last evaluation, for an explicit Runge-Kutta step), or inside a
+step that a switch cuts short, then refined by a bounded Brent maximisation on the dense output between the
+best point's neighbours (Brent 1973, ch. 5).
 """
 
 from __future__ import annotations
@@ -53,7 +54,8 @@ class ContactRecorder:
     Parameters
     ----------
     magnitudes : callable
-        ``magnitudes(t, y) -> |f_int|`` for times ``t`` (k,) and states ``y`` (size, k), in N.
+        ``magnitudes(t, y) -> |f_int|`` for times ``t`` (k,) and states ``y`` (size, k), in N: used to
+        refine each peak on the dense output.
     t0 : float
         The start of the run (s): the first segment begins there.
 
