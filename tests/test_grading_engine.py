@@ -8,9 +8,11 @@ import math
 import numpy as np
 import pytest
 
+from impedlib.errors import ImpedlibError
 from impedlib.grading import (
     Case,
     CaseOutcome,
+    CheckFailed,
     Compare,
     Exercise,
     Mistake,
@@ -30,6 +32,7 @@ from impedlib.grading import (
     transposed,
     unregister_lesson,
 )
+from impedlib.grading._plan import SubmissionError
 from impedlib.grading.compare import format_pair, format_value
 
 # --------------------------------------------------------------------------------------------------------
@@ -922,3 +925,9 @@ def test_one_number_format_in_feedback():
     res = judge(ex, collect(ex, np.array([3.553e-15, 2.0])))
     got_line = next(line for line in res.feedback.splitlines() if line.startswith("got:"))
     assert "3.553e-15" in got_line and "got 3.553e-15" in res.feedback
+
+
+def test_grading_exceptions_are_impedlib_errors():
+    for cls in (SpecError, UnknownExerciseError, CheckFailed, SubmissionError):
+        assert issubclass(cls, ImpedlibError), cls
+    assert issubclass(CheckFailed, AssertionError) and issubclass(UnknownExerciseError, KeyError)
