@@ -206,18 +206,23 @@ def mass_matrix_dot(p, c, s, qd):
     return out
 
 
-def mass_matrix_single(p, q):
-    """M of one state given as a sequence (the numpy kernel serves long arms)."""
+def mass_matrix_at(p, q):
+    """M at q (a sequence or an array of shape (..., n)), trig included."""
     return mass_matrix(p, *trig(np.asarray(q, dtype=float)))
 
 
-def jacobian_single(p, q):
-    """J of one state given as a sequence."""
+def jacobian_at(p, q):
+    """J at q (a sequence or an array of shape (..., n)), trig included."""
     return jacobian(p, *trig(np.asarray(q, dtype=float)))
 
 
-def coriolis_single(p, q, qd):
-    """``C qd`` of one state given as sequences (RNEA without gravity)."""
+def end_effector_at(p, q):
+    """Tip position at q (an array of shape (..., n)), trig included."""
+    return end_effector(p, *trig(q))
+
+
+def coriolis_at(p, q, qd):
+    """``C qd`` at q, qd (sequences or arrays of shape (..., n)), by RNEA without gravity."""
     return rnea(p, *trig(np.asarray(q, dtype=float)), np.asarray(qd, dtype=float), None, 0.0)
 
 

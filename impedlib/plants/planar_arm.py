@@ -425,10 +425,15 @@ class PlanarArm:
         def pick(two, floats, numpy_kernel):
             return partial(two if n == 2 else floats if n <= _scalar.MAX_N else numpy_kernel, p)
 
-        self._mass_matrix_unchecked = pick(_scalar.mass_matrix2, _scalar.mass_matrix, _batch.mass_matrix_single)
-        self._coriolis_unchecked = pick(_scalar.coriolis2, _scalar.coriolis, _batch.coriolis_single)
+        self._mass_matrix_unchecked = pick(_scalar.mass_matrix2, _scalar.mass_matrix, _batch.mass_matrix_at)
+        self._coriolis_unchecked = pick(_scalar.coriolis2, _scalar.coriolis, _batch.coriolis_at)
         self._gravity_unchecked = pick(_scalar.gravity2, _scalar.gravity, _batch.gravity)
-        self._jacobian_unchecked = pick(_scalar.jacobian2, _scalar.jacobian, _batch.jacobian_single)
+        self._jacobian_unchecked = pick(_scalar.jacobian2, _scalar.jacobian, _batch.jacobian_at)
+        # and the numpy kernels of the public methods' batched path, q of shape (..., n)
+        self._batched_mass_matrix = partial(_batch.mass_matrix_at, p)
+        self._batched_gravity = partial(_batch.gravity, p)
+        self._batched_jacobian = partial(_batch.jacobian_at, p)
+        self._batched_end_effector = partial(_batch.end_effector_at, p)
 
     def _jacobian_dot_unchecked(self, q, qd) -> np.ndarray:
         return _scalar.jacobian_dot(self._p, q, qd)
@@ -479,8 +484,7 @@ class PlanarArm:
                [1., 1.]])
         """
         # fast kernels: _scalar.mass_matrix(2) / _batch.mass_matrix (composite rigid bodies)
-        return self._single_or_batch(q, self._mass_matrix_unchecked,
-                                     lambda b: _batch.mass_matrix(self._p, *_batch.trig(b)))
+        return self._single_or_batch(q, self._mass_matrix_unchecked, self._batched_mass_matrix)
 
     def mass_matrix_derivatives(self, q) -> np.ndarray:
         """Partial derivatives ``dM_ab / dq_k`` (kg m^2/rad) as an array of shape (..., n, n, n) (last index k).
@@ -629,7 +633,7 @@ class PlanarArm:
         array([30., 10.])
         """
         # fast kernels: _scalar.gravity(2) / _batch.gravity
-        return self._single_or_batch(q, self._gravity_unchecked, lambda b: _batch.gravity(self._p, b))
+        return self._single_or_batch(q, self._gravity_unchecked, self._batched_gravity)
 
     def friction(self, qd) -> np.ndarray:
         """Viscous joint friction torques ``B qd`` (N m), shape (..., n).
@@ -792,8 +796,7 @@ class PlanarArm:
         array([1., 1.])
         """
         # fast kernels: _scalar.end_effector / _batch.end_effector
-        return self._single_or_batch(q, self._end_effector_unchecked,
-                                     lambda b: _batch.end_effector(self._p, *_batch.trig(b)))
+        return self._single_or_batch(q, self._end_effector_unchecked, self._batched_end_effector)
 
     def jacobian(self, q) -> np.ndarray:
         """Jacobian of the tip position, ``xd = J(q) qd`` (m/rad), shape (..., 2, n).
@@ -825,8 +828,7 @@ class PlanarArm:
                [ 2.,  1.]])
         """
         # fast kernels: _scalar.jacobian(2) / _batch.jacobian
-        return self._single_or_batch(q, self._jacobian_unchecked,
-                                     lambda b: _batch.jacobian(self._p, *_batch.trig(b)))
+        return self._single_or_batch(q, self._jacobian_unchecked, self._batched_jacobian)
 
     def jacobian_dot(self, q, qd) -> np.ndarray:
         """Time derivative of the Jacobian (m/(rad s)), shape (..., 2, n); ``xdd = J qdd + Jdot qd``.
