@@ -499,11 +499,12 @@ def test_no_sandbox_reports_carry_a_warning(tmp_path):
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(fc.SITE), str(REPO)]))
     proc = subprocess.run([sys.executable, "-m", "impedlib", "grade", str(tmp_path / "subs"), "--lectures",
                            str(course["lectures"].parent), "--no-sandbox", "--json", str(tmp_path / "r.json"),
-                           "-q", "--timeout", "20"], capture_output=True, text=True, env=env, timeout=300)
+                           "-q", "--timeout", "20", "--seed", "7"], capture_output=True, text=True, env=env,
+                          timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
     rep = json.loads((tmp_path / "r.json").read_text())
     assert rep["sandbox"] == "none" and "WITHOUT a sandbox" in rep["warnings"][0] and rep["score"] == 4.0
-    assert rep["student"] == "ann"
+    assert rep["student"] == "ann" and rep["seed"] == 7
 
 
 @pytest.mark.skipif(os.name != "posix" or os.geteuid() != 0, reason="the user fallback drops privileges: root only")

@@ -532,7 +532,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--notebook-timeout", type=float, default=1800.0, metavar="S",
                         help="seconds per notebook (default 1800)")
     parser.add_argument("--memory-limit", type=float, default=4096, metavar="MiB",
-                        help="address-space limit of each kernel, MiB (default 4096; 0 = none)")
+                        help="memory of each kernel, MiB: address space of each process and, with cgroups, "
+                             "all its processes together (default 4096; 0 = none)")
     parser.add_argument("--json", metavar="PATH", default=None,
                         help="JSON reports: a file for one submission; for several, a folder "
                              "(one <name>.json each)")
