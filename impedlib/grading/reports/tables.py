@@ -54,6 +54,15 @@ def escape_cell(value) -> str:
 def student_of(report: dict) -> str:
     """The student a report belongs to: its ``student`` key, else its ``name``, else its file stem.
 
+    Parameters
+    ----------
+    report : dict
+        One report.
+
+    Returns
+    -------
+    str
+
     Examples
     --------
     >>> student_of({"student": "ann", "name": "02_stabilisation"}), student_of({"name": "bob"})
