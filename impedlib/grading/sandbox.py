@@ -4,16 +4,20 @@ A student's kernel runs code we do not trust. :mod:`._kernel` starts every kerne
 :func:`kernel_argv`, which wraps the kernel's command in one of three protections (:data:`MODES`):
 
 ``"bwrap"`` (the default)
-    Bubblewrap (Debian package ``bubblewrap``) with every namespace unshared (``--unshare-all``: no
-    network, its own pid namespace, so no other process is visible), ``--die-with-parent``,
-    ``--new-session`` and ``--disable-userns``. A tiny launcher drops to uid/gid 65534 (nobody, no
-    supplementary groups, no capabilities) BEFORE bwrap runs, so the kernel's real uid is unprivileged
-    even for files the user namespace would map to root. The file system is ``/`` bound read-only; the
-    kernel's own folder (working directory, connection file, ipc sockets, profile) is the only
-    writable place; ``/tmp`` and ``/dev/shm`` are private; the submissions, the course's
-    ``solutions/``, the lesson specs, the reports and any other path the grader names are masked by
-    an empty tmpfs (a file by ``/dev/null``). Folders the interpreter needs but nobody may not enter
-    (a Python under ``/root``) are bound from a file descriptor opened by the launcher.
+    Bubblewrap (Debian package ``bubblewrap``) with the mount, pid, network, IPC, UTS and cgroup
+    namespaces unshared (no network; its own pid namespace, so no other process is visible),
+    ``--die-with-parent`` and ``--new-session``. Run by root, bwrap works privileged, without a user
+    namespace (one would map the kernel back to uid 0 outside, which can read root's files), and the
+    first thing it runs is :data:`DROPPER`, which becomes uid/gid 65534 (nobody) for real, with no
+    supplementary groups, an empty capability bounding set and ``no_new_privs``, and then starts the
+    kernel: the kernel's real uid is unprivileged. Run by another user, bwrap uses a user namespace
+    (``--unshare-all --disable-userns``) and the kernel keeps that user's real uid. The file system is
+    ``/`` bound read-only; the kernel's own folder (working directory, connection file, ipc sockets,
+    profile) is the only writable place; ``/tmp`` and ``/dev/shm`` are private; the submissions, the
+    course's ``solutions/``, the lesson specs, the reports and any other path the grader names are
+    masked by an empty tmpfs (a file by ``/dev/null``). Folders the interpreter needs below a folder
+    nobody may not enter (a Python under ``/root``) are bound back under an empty tmpfs that hides the
+    rest of that folder.
 ``"user"``
     The fallback where namespaces are forbidden: the launcher drops to a fresh unprivileged uid per
     kernel and runs the kernel directly. It relies on file permissions: the package and the grading
@@ -453,7 +457,8 @@ def _others_can_enter(path: Path) -> Path | None:
 
 def _python_roots(extra_roots: list[str]) -> list[str]:
     roots = {sys.prefix, sys.base_prefix, sys.exec_prefix, os.path.dirname(os.path.realpath(sys.executable))}
-    roots.update(p for p in sys.path if p and os.path.isdir(p))
+    # sys.path[0] is the grader's script folder or working directory: the kernel has its own
+    roots.update(p for p in sys.path[1:] if p and os.path.isdir(p))
     roots.update(p for p in extra_roots if p and os.path.isdir(p))
     return sorted(os.path.realpath(r) for r in roots)
 
