@@ -38,6 +38,7 @@ from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 
 from impedlib import PDGravity, PlanarArm
 from impedlib.dynamics import wrap_angle
+from impedlib.errors import ParameterError
 from impedlib.grading import (
     Case,
     CheckFailed,
@@ -53,6 +54,7 @@ from impedlib.grading import (
     register_lesson,
     unregister_lesson,
 )
+from impedlib.grading._grade import GradeConfig, grade_submission
 from impedlib.grading.registry import GRADING_KERNEL_ENV
 from impedlib.grading.shortcuts import shortcuts_in_answer, shortcuts_in_source
 
@@ -473,3 +475,13 @@ def test_wrong_answers_check_used_to_accept_are_rejected(ex_id, answer):
     assert judge(ex, collect(ex, answer)).status != "passed"
     cases = ex.grading_cases(7)
     assert judge(ex, collect(ex, answer, cases=cases), cases=cases).status != "passed"
+
+
+def test_every_report_records_a_seed_and_a_bad_seed_is_refused(lesson97, tmp_path):
+    bad = tmp_path / "not_a_notebook.ipynb"
+    bad.write_text("not json")
+    rep = grade_submission(bad, GradeConfig(lectures=str(tmp_path), seed=5))
+    assert rep["status"] == "invalid" and rep["seed"] == 5
+    assert isinstance(grade_submission(bad, GradeConfig(lectures=str(tmp_path)))["seed"], int)
+    with pytest.raises(ParameterError, match="seed"):
+        grade_submission(bad, GradeConfig(lectures=str(tmp_path), seed=-1))

@@ -37,6 +37,7 @@ from typing import Any
 # before runner's import guard refuses late imports
 import zmq.utils.garbage  # noqa: F401
 
+from ..errors import ParameterError
 from ._kernel import Kernel
 from ._plan import (
     MIME,
@@ -101,7 +102,7 @@ def _seed(config: GradeConfig) -> int:
     if config.seed is None:
         return secrets.randbits(63)
     if isinstance(config.seed, bool) or not isinstance(config.seed, int) or config.seed < 0:
-        raise ValueError(f"GradeConfig.seed must be a non-negative integer or None, got {config.seed!r}")
+        raise ParameterError(f"GradeConfig.seed must be a non-negative integer or None, got {config.seed!r}")
     return int(config.seed)
 
 
@@ -133,16 +134,24 @@ def grade_submission(path: str | Path, config: GradeConfig) -> dict:
     kernel_starts, seed``. Exercise statuses: passed, failed, error, unanswered, timeout, crashed,
     missing. ``seed`` is the seed of the hidden cases: ``GradeConfig(seed=report["seed"])`` replays the
     grade.
+
+    Raises
+    ------
+    ParameterError
+        ``config.seed`` is not None or a non-negative integer (anything wrong with the submission is
+        reported, not raised).
     """
     t0 = time.monotonic()
     path = Path(path)
+    seed = _seed(config)   # drawn first, so every report records one (a bad GradeConfig.seed raises here)
     try:
         data = path.read_bytes()
     except OSError as exc:
         report = _base_report(path, None)
-        report.update(status="invalid", error=f"cannot read the file: {exc.strerror or exc}")
+        report.update(status="invalid", error=f"cannot read the file: {exc.strerror or exc}", seed=seed)
         return report
     report = _base_report(path, data)
+    report["seed"] = seed
     try:
         _grade(path, data, config, report)
     except SubmissionError as exc:
@@ -181,8 +190,7 @@ def _grade(path: Path, data: bytes, config: GradeConfig, report: dict) -> None:
         if spec.extract is not None and spec.extractor_name is None:
             report["notes"].append(f"exercise {ex}: its extract is not a function of impedlib.grading.extractors, "
                                    "so the grading kernel cannot apply it (fix the spec)")
-    seed = _seed(config)
-    report["seed"] = seed
+    seed = report["seed"]
     cases = {ex: spec.grading_cases(seed) for ex, spec in specs.items()}
     _run_plan(plan, specs, cases, entries, config, report, data)
     _refuse_shortcuts(plan, specs, entries)
