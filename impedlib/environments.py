@@ -104,6 +104,15 @@ class FreeSpace(Environment):
     def force(self, t, x, xd, z=None) -> np.ndarray:
         """Zero force (N), shape like ``x``.
 
+        Parameters
+        ----------
+        t : float or array_like (N,)
+            Time (s) (unused).
+        x, xd : array_like (task_dim,) or (N, task_dim)
+            End-effector position (m) and velocity (m/s).
+        z : array_like, optional
+            The environment's state (none; unused).
+
         Examples
         --------
         >>> FreeSpace().force(0.0, [[0.1], [0.2]], [[0.0], [0.0]]).shape
@@ -173,6 +182,11 @@ class Wall(Environment):
     def penetration(self, x) -> np.ndarray | float:
         """Penetration depth ``d = (point - x) . normal`` (m), positive inside the wall; shape (...).
 
+        Parameters
+        ----------
+        x : array_like (task_dim,) or (..., task_dim)
+            End-effector position (m).
+
         Examples
         --------
         >>> Wall(point=[0.0, 0.0], normal=[0.0, 1.0], stiffness=1e3).penetration([0.3, -0.02])
@@ -183,6 +197,15 @@ class Wall(Environment):
 
     def force(self, t, x, xd, z=None) -> np.ndarray:
         """The wall's push on the robot (N), shape like ``x`` (batches allowed).
+
+        Parameters
+        ----------
+        t : float or array_like (N,)
+            Time (s) (unused).
+        x, xd : array_like (task_dim,) or (N, task_dim)
+            End-effector position (m) and velocity (m/s).
+        z : array_like, optional
+            The environment's state (none; unused).
 
         Examples
         --------
@@ -289,6 +312,15 @@ class Spring(Environment):
     def force(self, t, x, xd, z=None) -> np.ndarray:
         """``-K (x - a) - D xd`` (N) for ``x`` (m) and ``xd`` (m/s), shape like ``x`` (batches allowed).
 
+        Parameters
+        ----------
+        t : float or array_like (N,)
+            Time (s) (unused).
+        x, xd : array_like (task_dim,) or (N, task_dim)
+            End-effector position (m) and velocity (m/s).
+        z : array_like, optional
+            The environment's state (none; unused).
+
         Examples
         --------
         >>> Spring(anchor=0.0, stiffness=100.0).force(0.0, [[0.1], [-0.2]], [[0.0], [0.0]])
@@ -300,6 +332,11 @@ class Spring(Environment):
 
     def potential_energy(self, x) -> np.ndarray | float:
         """Energy stored in the spring, ``(x - a)^T K (x - a) / 2`` (J), shape (...).
+
+        Parameters
+        ----------
+        x : array_like (task_dim,) or (..., task_dim)
+            End-effector position (m).
 
         Examples
         --------
@@ -392,12 +429,23 @@ class Crank(Environment):
         return z[..., 0], z[..., 1]
 
     def handle_position(self, z) -> np.ndarray:
-        """Handle point :math:`p = c + r(\\cos\\varphi, \\sin\\varphi)` (m), shape (..., 2)."""
+        """Handle point :math:`p = c + r(\\cos\\varphi, \\sin\\varphi)` (m), shape (..., 2).
+
+        Parameters
+        ----------
+        z : array_like (2,) or (..., 2)
+            Crank state ``(phi, phi_dot)`` (rad, rad/s).
+        """
         phi, _ = self._z(z)
         return self.center + self.radius * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
 
     def handle_velocity(self, z) -> np.ndarray:
         """Handle velocity :math:`r\\dot\\varphi\\,(-\\sin\\varphi, \\cos\\varphi)` (m/s), shape (..., 2).
+
+        Parameters
+        ----------
+        z : array_like (2,) or (..., 2)
+            Crank state ``(phi, phi_dot)`` (rad, rad/s).
 
         Examples
         --------
@@ -411,6 +459,15 @@ class Crank(Environment):
         """Coupling force on the robot ``-k_c (x - p) - b_c (xd - p')`` (N), shape (..., 2).
 
         ``z`` is the crank state (default: the initial state); batches of ``x``, ``xd``, ``z`` broadcast.
+
+        Parameters
+        ----------
+        t : float or array_like (N,)
+            Time (s) (unused).
+        x, xd : array_like (2,) or (N, 2)
+            End-effector position (m) and velocity (m/s).
+        z : array_like (2,) or (N, 2), optional
+            Crank state ``(phi, phi_dot)`` (rad, rad/s); default the initial state.
 
         Examples
         --------
@@ -437,6 +494,15 @@ class Crank(Environment):
         Takes a single state only: ``x``, ``xd`` of shape (2,) and ``z`` of shape (2,) (it is the
         simulator's right-hand side; use :meth:`force` and :meth:`handle_force` for batches).
 
+        Parameters
+        ----------
+        t : float
+            Time (s) (unused).
+        x, xd : array_like (2,)
+            End-effector position (m) and velocity (m/s).
+        z : array_like (2,)
+            Crank state ``(phi, phi_dot)`` (rad, rad/s).
+
         Examples
         --------
         >>> crank = Crank([0.0, 0.0], radius=0.5, inertia=0.1, damping=0.0, coupling_stiffness=1e3)
@@ -457,6 +523,13 @@ class Crank(Environment):
         For a balanced crank this is also the load on the bearing (the crank's centre of mass does not
         move, so the bearing's reaction balances the handle force).
 
+        Parameters
+        ----------
+        x, xd : array_like (2,) or (N, 2)
+            End-effector position (m) and velocity (m/s).
+        z : array_like (2,) or (N, 2)
+            Crank state ``(phi, phi_dot)`` (rad, rad/s).
+
         Examples
         --------
         >>> crank = Crank([0.0, 0.0], radius=0.5, inertia=0.1, damping=0.0, coupling_stiffness=1e3)
@@ -473,6 +546,13 @@ class Crank(Environment):
         only the tangential component turns the crank. A stiff
         position controller whose circle is off by e loads the bearing with about K e; a compliant
         impedance with much less. Batched over trajectories (``x``: (N, 2), ``z``: (N, 2) -> (N,)).
+
+        Parameters
+        ----------
+        x, xd : array_like (2,) or (N, 2)
+            End-effector position (m) and velocity (m/s).
+        z : array_like (2,) or (N, 2)
+            Crank state ``(phi, phi_dot)`` (rad, rad/s).
 
         Examples
         --------
@@ -531,6 +611,15 @@ class ExternalForce(Environment):
 
         ``t`` is a single time (s), the same for every state of a batch, or one time per state (shape
         (N,) for ``x`` of shape (N, task_dim)): then ``f`` is called once per time.
+
+        Parameters
+        ----------
+        t : float or array_like (N,)
+            Time (s), one for all states or one per state.
+        x, xd : array_like (task_dim,) or (N, task_dim)
+            End-effector position (m) and velocity (m/s) (only their shape is used).
+        z : array_like, optional
+            The environment's state (none; unused).
 
         Raises
         ------

@@ -41,7 +41,9 @@ __all__ = ["simulate", "Trajectory", "Contact"]
 class Trajectory:
     """A simulated closed loop, sampled on a time grid.
 
-    Attributes
+    :func:`simulate` builds it; each parameter is also the attribute of that name.
+
+    Parameters
     ----------
     t : ndarray
         Shape (N,). Sample times (s).
@@ -69,8 +71,12 @@ class Trajectory:
         ``t_start``, ``t_end``, ``peak_force`` (the largest ``|f_int|``, N) and ``t_peak`` (s). The peak
         is located on the integrator's dense output, so it is right on any sample grid (a 10 ms grid
         misses an impact that lasts a millisecond; ``contacts`` does not). Empty for other environments.
-    plant, controller, environment
+    plant, controller, environment : object
         The objects that were simulated.
+
+    See Also
+    --------
+    simulate : runs the closed loop and returns its Trajectory.
     """
 
     t: np.ndarray
