@@ -597,3 +597,18 @@ def test_a_killed_graders_kernel_processes_are_swept_by_the_next_grader(tmp_path
     alive = Path(f"/proc/{pid}/stat").exists() and Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
     assert not alive                                       # ...until the next grader swept it
     assert not any((sandbox._own_cgroup(c) / name).exists() for c in ("memory", "pids", "freezer"))
+
+
+@needs_sandbox
+def test_a_gigantic_kernel_message_is_dropped_not_received(tmp_path):
+    """The grading process never holds a kernel message over MAX_MESSAGE_BYTES (zmq drops it)."""
+    from impedlib.grading._kernel import MAX_MESSAGE_BYTES, Kernel
+
+    with Kernel(tmp_path, memory_limit=2**32, policy=sandbox.Policy("bwrap"), watch_mime="text/plain",
+                interrupt_grace=1.0) as k:
+        big = k.run("from IPython.display import publish_display_data\n"
+                    f"publish_display_data({{'text/plain': 'x' * {MAX_MESSAGE_BYTES + 2**20}}})\n", 5)
+        assert big.payloads == [] and big.status == "timeout"
+        small = k.run("from IPython.display import publish_display_data\n"
+                      "publish_display_data({'text/plain': 'y' * 1000})\n", 20)
+        assert small.status == "ok" and small.payloads == ["y" * 1000]

@@ -308,7 +308,7 @@ class Kernel:
         finally:
             if log:
                 sink.close()
-        kc = km.client()
+        kc = km.client(context=km.context)      # the context with the message-size cap
         kc.start_channels()
         try:
             kc.wait_for_ready(timeout=self.startup_timeout)

@@ -512,6 +512,10 @@ def _bwrap_prefix(policy: Policy, rw: list[str], extra_roots: list[str]) -> list
             argv += ["--ro-bind", "/dev/null", h]
     for d in rw:
         argv += ["--bind", d, d]
+        parent = Path(d).parent
+        while parent != Path("/tmp") and Path("/tmp") in parent.parents:
+            argv += ["--chmod", "0755", str(parent)]      # the private /tmp's mount points are 0700
+            parent = parent.parent
     if privileged:
         argv += ["--remount-ro", "/"]
     return argv
