@@ -214,7 +214,13 @@ def simulate(plant, controller, q0, qd0, t_final: float, environment=None, *, dt
                      atol=atol)
     if run.diverged is not None:
         run.stats.update(status=-1, message=run.diverged.reason)
-    trajectory = _trajectory(loop, run)
+    stopped_early = run.failure is not None or run.diverged is not None
+    try:
+        trajectory = _trajectory(loop, run)
+    except Exception:
+        if not stopped_early:
+            raise
+        trajectory = None                # the samples of a failed run could not be recorded: report the failure
     if run.failure is not None:
         raise _with_context(run.failure, trajectory)
     if run.diverged is not None:
