@@ -63,6 +63,19 @@ def _w_no_contact_check(K, k_w, offset):
     return -K * k_w / (K + k_w) * offset
 
 
+def _no_contact(case) -> bool:
+    return case.args[2] <= 0
+
+
+def _none_without_contact(expected, got, case) -> bool:
+    return got is None and _no_contact(case)
+
+
+def _example_none_without_contact(expected, case):
+    # an answer whose `if offset > 0: return ...` has no else: None when the target is in front of the wall
+    return None if _no_contact(case) else expected
+
+
 EX1 = Exercise(
     id="08.1",
     title="Steady contact force against a stiff wall",
@@ -98,6 +111,10 @@ EX1 = Exercise(
         Mistake(name="offset read as mm",
                 hint="offset is already in metres; dividing it by 1000 makes the force 1000 times too small.",
                 predicate=scaled(1e-3)),
+        Mistake(name="returned None without contact",
+                hint="Your function returns None when the target is in front of the wall (offset <= 0). The "
+                     "robot then stops at its target without touching the wall: return the force there too.",
+                predicate=_none_without_contact, example=_example_none_without_contact),
         Mistake(name="one-sided contact ignored",
                 hint="The wall can only push. With the target in front of the wall (offset <= 0) the robot "
                      "stops at its target without touching the wall: f_int = 0.",
@@ -191,11 +208,11 @@ EX2 = Exercise(
         Mistake(name="'any K' branch missing",
                 hint="When the wall alone, pushed in by the whole offset, presses with at most f_max, even an "
                      "infinitely stiff controller meets the limit; your formula returns a negative or "
-                     "meaningless K there. Return math.inf in that branch (and when there is no contact).",
+                     "meaningless K there. Return np.inf in that branch (and when there is no contact).",
                 wrong=_w_gentle_no_inf),
         Mistake(name="returned None in the 'any K' branch",
                 hint="Your function returns None when every stiffness meets the limit (k_w offset <= f_max, "
-                     "or the target in front of the wall): return math.inf there, as the exercise says.",
+                     "or the target in front of the wall): return np.inf there, as the exercise says.",
                 wrong=_w_gentle_none),
         Mistake(name="springs added in parallel",
                 hint="Adding K and k_w treats the two springs as if each took the whole offset. At rest the "
@@ -258,6 +275,10 @@ def _w_no_mass(m, K, k_w, b_w):
     return max(0.0, 2.0 * math.sqrt(K + k_w) - b_w)
 
 
+def _w_mass_outside_root(m, K, k_w, b_w):
+    return max(0.0, 2.0 * m * math.sqrt(K + k_w) - b_w)
+
+
 def _w_ignore_bw(m, K, k_w, b_w):
     return 2.0 * math.sqrt(m * (K + k_w))
 
@@ -300,6 +321,10 @@ EX3 = Exercise(
         Mistake(name="mass left out",
                 hint="Check the units: a damping in N s/m needs the mass (N s/m = sqrt(kg x N/m)).",
                 wrong=_w_no_mass),
+        Mistake(name="mass outside the square root",
+                hint="Check the units: kg x sqrt(N/m) is not N s/m. Write the damping ratio in terms of m and "
+                     "the natural frequency of the contact, and see where the mass goes.",
+                wrong=_w_mass_outside_root),
         Mistake(name="wall damping ignored",
                 hint="The wall's damper b_w acts on the same velocity as the controller's B while in "
                      "contact: the two dampers work together. Only the total has to be critical.",

@@ -381,6 +381,14 @@ def _w_preload_sign(arm, q, K, x_d):
     return J.T @ K @ J + _dJ_T_F(arm, q, F)
 
 
+def _w_one_dJ(arm, q, K, x_d):
+    # jacobian_dot(q, ones) = sum_k dJ/dq_k used for every column of the preload term
+    J = arm.jacobian(q)
+    F = -K @ (arm.end_effector(q) - x_d)
+    dJ = arm.jacobian_dot(q, np.ones(arm.n))
+    return J.T @ K @ J - np.column_stack([dJ.T @ F] * arm.n)
+
+
 def _w_JKJT(arm, q, K, x_d):
     J = arm.jacobian(q)
     return J @ K @ J.T
@@ -413,6 +421,11 @@ EX3 = Exercise(
                 hint="A stiffness matrix here is minus the derivative of the torque: the spring answers "
                      "dtau = -K_theta dq, so the minus sign belongs to the force law, not to K_theta.",
                 predicate=negated()),
+        Mistake(name="one dJ for every column",
+                hint="arm.jacobian_dot(q, qd) adds up the rates dJ/dq_k weighted by qd: with qd all ones you "
+                     "get their sum, the same matrix for every column. Column k of the preload term needs the "
+                     "derivative with respect to q_k alone.",
+                wrong=_w_one_dJ),
         Mistake(name="J K J^T instead of J^T K J",
                 hint="A small joint motion dq moves the tip by dx = J dq, and forces come back to the "
                      "joints through J^T (section 5): K_theta is n x n.",

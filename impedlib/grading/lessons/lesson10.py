@@ -353,7 +353,7 @@ EX3 = Exercise(
                 hint="You have one root too many, at s = 0. Adding the two impedances as fractions leaves a "
                      "factor s common to numerator and denominator; it is not a pole of the coupled system. "
                      "Cancel common factors before taking the zeros (ct.minreal does it, as in section 4's "
-                     "admittance port), or write the force balance of section 4 directly.",
+                     "admittance port), or write the force balance on the mass directly.",
                 wrong=_w_common_factor),
         Mistake(name="np.roots coefficients in ascending order",
                 hint="np.roots takes the coefficients from the HIGHEST power of s down to the constant; "
@@ -365,7 +365,7 @@ EX3 = Exercise(
                 wrong=_w_env_lagged),
     ],
     hint="Write the force balance on the mass with the lagged controller force and the spring force "
-         "(section 4), clear the fraction and collect powers of s; or add the two velocity-form "
+         "(sign convention of section 4), clear the fraction and collect powers of s; or add the two velocity-form "
          "impedances and take the zeros after cancelling common factors.",
 )
 
