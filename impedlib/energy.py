@@ -122,7 +122,9 @@ def mechanical_energy(model, q, qd):
     Parameters
     ----------
     model : PlanarArm or PointMass
+        The plant whose kinetic and potential energy are summed.
     q, qd : array_like, shape (..., n)
+        Joint angles (rad) and rates (rad/s), or position (m) and velocity (m/s) of a point mass.
 
     Returns
     -------
@@ -147,11 +149,20 @@ def psi(model, q, Kp, target, t=None):
     Parameters
     ----------
     model : PlanarArm or PointMass
+        The plant whose potential energy :math:`E_{pot}(q)` the controller cancels.
     q : array_like, shape (..., n)
+        Joint angles (rad), or position (m) of a point mass.
     Kp : float, array_like (n,) or (n, n)
+        Stiffness gain (N m/rad; N/m for a point mass): a scalar means :math:`k I`, a vector a diagonal.
     target : array_like or reference
         q_d (rad); a moving reference needs the times ``t``.
     t : float or array_like (N,), optional
+        Sample times (s), one per sample of ``q``; needed only when ``target`` moves.
+
+    Returns
+    -------
+    float or numpy.ndarray, shape (...)
+        :math:`\Psi` (J). For a revolute arm the error :math:`e` is wrapped to :math:`(-\pi, \pi]`.
 
     Examples
     --------
@@ -177,10 +188,18 @@ def pd_gravity_lyapunov(model, q, qd, Kp, target, t=None):
     model : PlanarArm or PointMass
         Use the PLANT here (V_CL is the plant's energy plus the controller's potential).
     q, qd : array_like, shape (..., n)
+        Joint angles (rad) and rates (rad/s), or position (m) and velocity (m/s) of a point mass.
     Kp : float, array_like (n,) or (n, n)
+        The controller's stiffness gain (N m/rad; N/m for a point mass).
     target : array_like
         The constant target q_d (a moving reference needs ``t``, though V_CL is then no Lyapunov function).
     t : float or array_like (N,), optional
+        Sample times (s), one per sample of ``q``; needed only when ``target`` moves.
+
+    Returns
+    -------
+    float or numpy.ndarray, shape (...)
+        :math:`V_{CL}` (J).
 
     Examples
     --------
@@ -273,11 +292,18 @@ def joint_impedance_storage(model, q, qd, stiffness, reference, t=None):
     model : PlanarArm or PointMass
         The plant (its M(q)).
     q, qd : array_like, shape (..., n)
+        Joint angles (rad) and rates (rad/s), or position (m) and velocity (m/s) of a point mass.
     stiffness : float, array_like (n,) or (n, n)
-        K.
+        K (N m/rad; N/m for a point mass).
     reference : array_like or reference
-        q_d(t); a moving reference needs the times ``t`` (one per sample).
+        q_d(t) (rad); a moving reference needs the times ``t`` (one per sample).
     t : float or array_like (N,), optional
+        Sample times (s); needed only when ``reference`` moves.
+
+    Returns
+    -------
+    float or numpy.ndarray, shape (...)
+        The storage (J). For a revolute arm the error :math:`e = q - q_d` is wrapped to :math:`(-\pi, \pi]`.
 
     Examples
     --------
@@ -344,11 +370,20 @@ def point_mass_impedance_storage(mass, x, v, stiffness, reference, t=None):
     Parameters
     ----------
     mass : float or PointMass
+        The true mass m (kg), or the plant that carries it.
     x, v : array_like, shape (..., d)
-        Position and velocity of the mass.
+        Position (m) and velocity (m/s) of the mass.
     stiffness : float, array_like (d,) or (d, d)
+        K (N/m).
     reference : array_like or reference
+        :math:`\xi_d(t)` (m); a moving reference needs the times ``t`` (one per sample).
     t : float or array_like (N,), optional
+        Sample times (s); needed only when ``reference`` moves.
+
+    Returns
+    -------
+    float or numpy.ndarray, shape (...)
+        The storage (J).
 
     Examples
     --------
@@ -476,6 +511,8 @@ class LyapunovCheck:
 def lyapunov_check(V, traj=None, *, t=None, tol: float = 1e-8, rtol: float = 1e-6) -> LyapunovCheck:
     """Check that a Lyapunov candidate does not increase along a trajectory.
 
+    The increase is measured from the running minimum, so a slow creep made of many small steps is caught.
+
     Parameters
     ----------
     V : array_like (N,) or callable
@@ -492,8 +529,6 @@ def lyapunov_check(V, traj=None, *, t=None, tol: float = 1e-8, rtol: float = 1e-
     -------
     LyapunovCheck
         Truthy when V is non-increasing within tolerance; carries the largest increase and its time.
-
-    The increase is measured from the running minimum, so a slow creep made of many small steps is caught.
 
     See Also
     --------
@@ -546,6 +581,7 @@ def power_balance(values, rate, t) -> np.ndarray:
     Parameters
     ----------
     values, rate, t : array_like, shape (N,)
+        The samples of V (e.g. J), its predicted rate dV/dt (e.g. W) and the sample times (s).
 
     Returns
     -------
