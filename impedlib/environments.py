@@ -61,19 +61,63 @@ class Environment:
     supports_batch: bool = False
 
     def initial_state(self) -> np.ndarray:
-        """The environment's initial state (empty for a stateless environment)."""
+        """The environment's initial state (empty for a stateless environment).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_states,)
+            The state ``z`` the simulation starts from (units set by the subclass).
+        """
         return np.zeros(self.n_states)
 
     def force(self, t, x, xd, z=None) -> np.ndarray:  # pragma: no cover - abstract
-        """The force on the robot (N), shape like ``x``."""
+        """The force on the robot (N), shape like ``x``.
+
+        Parameters
+        ----------
+        t : float or array_like (N,)
+            Time (s).
+        x, xd : array_like (task_dim,) or (N, task_dim)
+            End-effector position (m) and velocity (m/s).
+        z : array_like (n_states,) or (N, n_states), optional
+            The environment's own state (None or empty for a stateless environment).
+
+        Returns
+        -------
+        numpy.ndarray, shape like ``x``
+            :math:`f_{int}`, the force the environment applies on the robot (N); the robot pushes on the
+            environment with :math:`-f_{int}`.
+        """
         raise NotImplementedError
 
     def state_derivative(self, t, x, xd, z) -> np.ndarray:
-        """Time derivative of the environment's state (empty for a stateless environment)."""
+        """Time derivative of the environment's state (empty for a stateless environment).
+
+        Parameters
+        ----------
+        t : float
+            Time (s).
+        x, xd : array_like (task_dim,)
+            End-effector position (m) and velocity (m/s).
+        z : array_like (n_states,)
+            The environment's own state.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_states,)
+            ``dz/dt`` (units of ``z`` per second).
+        """
         return np.zeros(self.n_states)
 
     def events(self) -> list[Callable]:
-        """Functions ``g(t, x, xd, z)`` whose zeros mark a switch of the force law (none here)."""
+        """Functions ``g(t, x, xd, z)`` whose zeros mark a switch of the force law (none here).
+
+        Returns
+        -------
+        list of callable
+            Each ``g(t, x, xd, z) -> float`` changes sign exactly where the force law switches, so
+            :func:`~impedlib.simulation.simulate` can locate the switch; empty for a smooth force law.
+        """
         return []
 
     def __call__(self, t, x, xd) -> np.ndarray:
@@ -112,6 +156,11 @@ class FreeSpace(Environment):
             End-effector position (m) and velocity (m/s).
         z : array_like, optional
             The environment's state (none; unused).
+
+        Returns
+        -------
+        numpy.ndarray, shape like ``x``
+            Zeros (N).
 
         Examples
         --------
@@ -187,6 +236,11 @@ class Wall(Environment):
         x : array_like (task_dim,) or (..., task_dim)
             End-effector position (m).
 
+        Returns
+        -------
+        float or numpy.ndarray, shape (...)
+            ``d`` (m): positive inside the wall, negative in free space.
+
         Examples
         --------
         >>> Wall(point=[0.0, 0.0], normal=[0.0, 1.0], stiffness=1e3).penetration([0.3, -0.02])
@@ -206,6 +260,12 @@ class Wall(Environment):
             End-effector position (m) and velocity (m/s).
         z : array_like, optional
             The environment's state (none; unused).
+
+        Returns
+        -------
+        numpy.ndarray, shape like ``x``
+            :math:`f_{int}` on the robot (N), along ``normal``; zero outside the wall and while the damper
+            would pull.
 
         Examples
         --------
@@ -321,6 +381,11 @@ class Spring(Environment):
         z : array_like, optional
             The environment's state (none; unused).
 
+        Returns
+        -------
+        numpy.ndarray, shape like ``x``
+            :math:`f_{int}` on the robot (N).
+
         Examples
         --------
         >>> Spring(anchor=0.0, stiffness=100.0).force(0.0, [[0.1], [-0.2]], [[0.0], [0.0]])
@@ -337,6 +402,11 @@ class Spring(Environment):
         ----------
         x : array_like (task_dim,) or (..., task_dim)
             End-effector position (m).
+
+        Returns
+        -------
+        float or numpy.ndarray, shape (...)
+            The stored energy (J).
 
         Examples
         --------
@@ -415,6 +485,11 @@ class Crank(Environment):
     def initial_state(self) -> np.ndarray:
         """``(angle0, rate0)`` (rad, rad/s).
 
+        Returns
+        -------
+        numpy.ndarray, shape (2,)
+            The crank state ``z = (phi, phi_dot)`` (rad, rad/s) the simulation starts from.
+
         Examples
         --------
         >>> Crank([0.0, 0.0], 0.5, 0.1, 0.0, angle0=1.0).initial_state()
@@ -435,6 +510,16 @@ class Crank(Environment):
         ----------
         z : array_like (2,) or (..., 2)
             Crank state ``(phi, phi_dot)`` (rad, rad/s).
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., 2)
+            The handle point (m).
+
+        Examples
+        --------
+        >>> Crank([0.0, 0.0], radius=0.5, inertia=0.1, damping=0.0).handle_position([np.pi / 2, 0.0]).round(12)
+        array([0. , 0.5])
         """
         phi, _ = self._z(z)
         return self.center + self.radius * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
@@ -446,6 +531,11 @@ class Crank(Environment):
         ----------
         z : array_like (2,) or (..., 2)
             Crank state ``(phi, phi_dot)`` (rad, rad/s).
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., 2)
+            The handle velocity (m/s), tangent to the circle.
 
         Examples
         --------
@@ -468,6 +558,11 @@ class Crank(Environment):
             End-effector position (m) and velocity (m/s).
         z : array_like (2,) or (N, 2), optional
             Crank state ``(phi, phi_dot)`` (rad, rad/s); default the initial state.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., 2)
+            :math:`f_{int}`, the coupling force on the robot (N).
 
         Examples
         --------
@@ -503,6 +598,11 @@ class Crank(Environment):
         z : array_like (2,)
             Crank state ``(phi, phi_dot)`` (rad, rad/s).
 
+        Returns
+        -------
+        numpy.ndarray, shape (2,)
+            ``(phi_dot, phi_ddot)`` (rad/s, rad/s^2).
+
         Examples
         --------
         >>> crank = Crank([0.0, 0.0], radius=0.5, inertia=0.1, damping=0.0, coupling_stiffness=1e3)
@@ -530,6 +630,11 @@ class Crank(Environment):
         z : array_like (2,) or (N, 2)
             Crank state ``(phi, phi_dot)`` (rad, rad/s).
 
+        Returns
+        -------
+        numpy.ndarray, shape (..., 2)
+            ``-f_int`` (N), the force on the handle.
+
         Examples
         --------
         >>> crank = Crank([0.0, 0.0], radius=0.5, inertia=0.1, damping=0.0, coupling_stiffness=1e3)
@@ -553,6 +658,11 @@ class Crank(Environment):
             End-effector position (m) and velocity (m/s).
         z : array_like (2,) or (N, 2)
             Crank state ``(phi, phi_dot)`` (rad, rad/s).
+
+        Returns
+        -------
+        float or numpy.ndarray, shape (...)
+            The radial load (N); negative when the robot pushes the handle toward the axis.
 
         Examples
         --------
@@ -620,6 +730,11 @@ class ExternalForce(Environment):
             End-effector position (m) and velocity (m/s) (only their shape is used).
         z : array_like, optional
             The environment's state (none; unused).
+
+        Returns
+        -------
+        numpy.ndarray, shape like ``x``
+            :math:`f_{int} = f(t)` on the robot (N), a fresh array (never the constant itself).
 
         Raises
         ------
