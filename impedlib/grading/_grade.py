@@ -281,7 +281,15 @@ def _run_plan(plan: Plan, specs: dict, cases: dict, entries: dict, config: Grade
             own = config.timeout - spent.get(ex, 0.0)
             budget = max(0.5, min(own, left))
             by_notebook = left < own
-            out = kernel.run(_grader_cell(ex, spec, cases[ex], nonce), budget)
+            try:
+                source = _grader_cell(ex, spec, cases[ex], nonce)
+            except Exception as exc:  # noqa: BLE001 - a case input that cannot be pickled: a spec problem
+                entries[ex].update(status="error", feedback=_own_feedback(
+                    ex, spec.title, spec.points, "error", f"the grader could not send this exercise's cases to "
+                    f"the kernel ({type(exc).__name__}: {exc}); tell the instructor"))
+                done.add(ex)
+                continue
+            out = kernel.run(source, budget)
             if out.status in ("dead", "timeout"):
                 _fatal(ex, spec, out, entries, "your answer (called on the grading cases)", by_notebook, config)
                 done.add(ex)
