@@ -58,6 +58,16 @@ class Reference:
     def position(self, t) -> np.ndarray:
         """The reference position at time ``t`` (s).
 
+        Parameters
+        ----------
+        t : float or array_like (N,)
+            Time (s), or N sample times.
+
+        Returns
+        -------
+        numpy.ndarray, shape (dim,) or (N, dim)
+            The reference position (rad in joint space, m in task space).
+
         Examples
         --------
         >>> Sinusoid(amplitude=2.0, frequency=1.0).position(0.0)
@@ -68,6 +78,16 @@ class Reference:
     def velocity(self, t) -> np.ndarray:
         """The reference velocity at time ``t`` (s).
 
+        Parameters
+        ----------
+        t : float or array_like (N,)
+            Time (s), or N sample times.
+
+        Returns
+        -------
+        numpy.ndarray, shape (dim,) or (N, dim)
+            The reference velocity (rad/s in joint space, m/s in task space).
+
         Examples
         --------
         >>> Sinusoid(amplitude=2.0, frequency=1.0).velocity(0.0)
@@ -77,6 +97,16 @@ class Reference:
 
     def acceleration(self, t) -> np.ndarray:
         """The reference acceleration at time ``t`` (s).
+
+        Parameters
+        ----------
+        t : float or array_like (N,)
+            Time (s), or N sample times.
+
+        Returns
+        -------
+        numpy.ndarray, shape (dim,) or (N, dim)
+            The reference acceleration (rad/s^2 in joint space, m/s^2 in task space).
 
         Examples
         --------
@@ -357,6 +387,11 @@ def as_reference(obj, name: str = "reference", dim: int | None = None) -> Refere
         Name used in error messages (for example ``"target"``).
     dim : int, optional
         Required dimension; a scalar setpoint is broadcast to it.
+
+    Returns
+    -------
+    Reference
+        ``obj`` itself, a :class:`FunctionReference` around the callable, or a :class:`Setpoint`.
 
     Raises
     ------
