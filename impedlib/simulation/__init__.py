@@ -124,7 +124,7 @@ def simulate(plant, controller, q0, qd0, t_final: float, environment=None, *, dt
         ``controller(t, q, qd, f_int) -> tau`` with ``f_int`` the measured interaction force; or a
         stateful controller (``n_states``, ``initial_state``, ``output``, ``state_derivative``).
     q0, qd0 : array_like, shape (n,)
-        Initial positions (rad or m) and velocities.
+        Initial positions (rad or m) and velocities (rad/s or m/s).
     t_final : float
         End time (s), greater than ``t0``.
     environment : None, callable or environment object, optional
@@ -134,13 +134,19 @@ def simulate(plant, controller, q0, qd0, t_final: float, environment=None, *, dt
         ``t_eval`` is given. The integrator chooses its own steps; ``dt`` only sets the output.
     t_eval : array_like, optional
         Explicit, increasing sample times within ``[t0, t_final]``.
-    method, rtol, atol, max_step
-        The integrator (one of scipy's ``OdeSolver`` classes, as in :func:`scipy.integrate.solve_ivp`)
-        and its tolerances.
+    method : {"RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"}, optional
+        The integrator, one of scipy's ``OdeSolver`` classes by name as in :func:`scipy.integrate.solve_ivp`
+        (default ``"RK45"``).
+    rtol, atol : float, optional
+        Relative and absolute tolerances of the integrator (default 1e-8 and 1e-10), positive; ``atol`` is in
+        the unit of each state component (rad, rad/s, m, m/s, or a controller's or environment's own state).
+    max_step : float, optional
+        Largest step (s) the integrator may take (default no limit), positive.
     t0 : float, optional
         Start time (s).
     divergence_limit : float, optional
-        The loop is declared divergent when any state component exceeds this magnitude.
+        The loop is declared divergent when any state component exceeds this magnitude (in its own unit;
+        default 1e6), positive.
     max_events : int, optional
         At most this many contact switches are resolved by restarting the integrator; after that the
         integration goes on through switches without restarts (recorded in ``stats["warning"]``).
@@ -165,6 +171,7 @@ def simulate(plant, controller, q0, qd0, t_final: float, environment=None, *, dt
 
     See Also
     --------
+    Trajectory : the samples and derived signals a run returns.
     impedlib.environments.Wall : a one-sided contact whose switches are located.
 
     Notes

@@ -25,7 +25,10 @@ __all__ = ["Contact", "ContactRecorder"]
 class Contact:
     """One contact with the environment, between two switches of its force law.
 
-    Attributes
+    Its fields are also the constructor's parameters; :func:`~impedlib.simulation.simulate` builds them
+    (``Trajectory.contacts``).
+
+    Parameters
     ----------
     t_start, t_end : float
         The switch that made the contact and the one that broke it (s); the start or end of the run if the
