@@ -116,6 +116,11 @@ def _pdg_error_sign(arm, q, qd, q_d, Kp, Kd):
     return _pdg(arm, q, qd, q_d, Kp, Kd, err_sign=-1.0)
 
 
+def _pdg_damping_sign(arm, q, qd, q_d, Kp, Kd):
+    q, qd, q_d, Kp, Kd = (np.asarray(v, dtype=float) for v in (q, qd, q_d, Kp, Kd))
+    return arm.gravity(q) - Kp @ _wrap(q - q_d) + Kd @ qd
+
+
 def _pdg_kd_error(arm, q, qd, q_d, Kp, Kd):
     return _pdg(arm, q, qd, q_d, Kp, Kd, kd_on_error=True)
 
@@ -200,6 +205,10 @@ PD_GRAVITY = Exercise(
                 hint="Your spring pushes AWAY from the target (positive feedback): check the definition of the "
                      "error e in the notation of the lesson's first cell.",
                 wrong=_pdg_error_sign),
+        Mistake(name="damping with the wrong sign",
+                hint="Your damping torque points ALONG the joint velocity, so it feeds energy in instead of "
+                     "draining it: a damper opposes the motion.",
+                wrong=_pdg_damping_sign),
         Mistake(name="Kd on the error instead of the velocity",
                 hint="Your damping term acts on the position error; a damper acts on a velocity (section 1).",
                 wrong=_pdg_kd_error),
@@ -373,6 +382,10 @@ def _se_sin(m, c, Kp, q_d, g=9.81):
     return _root(lambda e: Kp * e + w * np.sin(q_d + e), -a - 1e-12, a + 1e-12)
 
 
+def _se_earth_gravity(m, c, Kp, q_d, g=9.81):
+    return steady_error_reference(m, c, Kp, q_d)
+
+
 def _se_rest_angle(m, c, Kp, q_d, g=9.81):
     return q_d + steady_error_reference(m, c, Kp, q_d, g)
 
@@ -439,12 +452,17 @@ STEADY_ERROR = Exercise(
         Mistake(name="degrees for radians",
                 hint="Return the error in radians.",
                 predicate=scaled(180.0 / np.pi)),
+        Mistake(name="gravity hard-coded",
+                hint="Your answer ignores the argument g: one case is on the Moon (g = 1.62 m/s^2). Use the "
+                     "g you are given, not 9.81.",
+                wrong=_se_earth_gravity),
         Mistake(name="returned the rest angle, not the error",
                 hint="Return the error e = q - q_d at rest, not the rest angle q = q_d + e itself.",
                 wrong=_se_rest_angle),
     ],
-    hint="At the equilibrium qd = 0 and qdd = 0, so -Kp e = m g c cos(q_d + e); for Kp > m g c this has exactly "
-         "one root in [-m g c / Kp, m g c / Kp].",
+    hint="At rest (qd = 0, qdd = 0) the virtual spring alone holds the pendulum up, against gravity evaluated "
+         "where the pendulum rests, at q_d + e (section 4). Solve that balance for e with a root finder on the "
+         "bracket section 4 gives, using the arguments m, c, Kp, q_d and g as passed.",
 )
 
 

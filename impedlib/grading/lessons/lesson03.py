@@ -298,6 +298,12 @@ def _gains_not_squared(p, t_peak):
     return math.sqrt(kp), kd
 
 
+def _gains_log10(p, t_peak):
+    log_p = math.log10(p)
+    zeta = -log_p / math.sqrt(math.pi**2 + log_p**2)
+    return _gains_from(zeta, math.pi / (t_peak * math.sqrt(1.0 - zeta**2)))
+
+
 def _gains_swapped(p, t_peak):
     kp, kd = gains_reference(p, t_peak)
     return kd, kp
@@ -375,6 +381,10 @@ GAINS = Exercise(
         Mistake(name="Kp and Kd swapped",
                 hint="Return the pair in the order (Kp, Kd).",
                 wrong=_gains_swapped),
+        Mistake(name="base-10 logarithm",
+                hint="Your zeta comes from a base-10 logarithm of the overshoot. The exponential in the free "
+                     "response e(t) is the natural one, so undo it with the natural logarithm (np.log).",
+                wrong=_gains_log10),
     ],
     hint="Differentiate the free response e(t) of section 4, find its first zero for t > 0, evaluate e there, "
          "then solve the two resulting equations for zeta and omega_n, and match the standard form for the gains. "
@@ -467,15 +477,17 @@ EIGENVALUES = Exercise(
     compare=_match,
     mistakes=[
         Mistake(name="sign of the feedback in the state matrix",
-                hint="e'' = -Kp e - Kd e', so the lower block row of the state matrix is [-Kp, -Kd]; with "
-                     "[Kp, Kd] the error dynamics would be unstable.",
+                hint="Your eigenvalues include some in the RIGHT half plane: your state matrix describes "
+                     "unstable error dynamics. Solve e'' + Kd e' + Kp e = 0 for e'' and check the sign of "
+                     "every block you build from it.",
                 wrong=_eig_positive),
         Mistake(name="eigenvalues with flipped sign",
                 hint="Stable error dynamics have eigenvalues in the LEFT half plane: the roots of "
                      "s^2 + Kd s + Kp = 0 are -zeta omega_n +- ..., not +zeta omega_n +- ....",
                 wrong=_eig_flipped),
         Mistake(name="Kp and Kd swapped",
-                hint="Kp multiplies e and Kd multiplies e': the state matrix is [[0, I], [-Kp, -Kd]].",
+                hint="Kp and Kd are swapped in your state matrix: which gain multiplies e and which e'? "
+                     "(Their units, 1/s^2 and 1/s, tell.)",
                 wrong=_eig_swapped),
     ],
     hint="Write the error dynamics e'' + Kd e' + Kp e = 0 as a first-order system in the state z = (e, e') "

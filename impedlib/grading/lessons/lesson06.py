@@ -386,6 +386,24 @@ def _wrong_no_cutoff(m, b, k):
     return np.array([wn, wr, peak])
 
 
+def _strongly_damped(case) -> bool:
+    m, b, k = (float(v) for v in case.args)
+    return b / (2.0 * math.sqrt(m * k)) >= 1.0 / math.sqrt(2.0)
+
+
+def _nan_without_peak(expected, got, case) -> bool:
+    """The closed form applied without the no-peak branch: sqrt of a negative number gives omega_r = nan."""
+    flat = np.asarray(got, dtype=float).reshape(-1)
+    return _strongly_damped(case) and flat.size == 3 and bool(np.isnan(flat[1]))
+
+
+def _nan_without_peak_example(expected, case):
+    out = np.asarray(expected, dtype=float).reshape(-1).copy()
+    if _strongly_damped(case):
+        out[1:] = np.nan
+    return out
+
+
 EX3 = Exercise(
     id="06.3",
     title="Natural frequency, resonance frequency and resonance peak",
@@ -410,19 +428,25 @@ EX3 = Exercise(
                 wrong=_wrong_res_hz),
         Mistake(name="damped frequency for resonance frequency",
                 hint="omega_n*sqrt(1 - zeta**2) is the damped natural frequency of the free response, "
-                     "not where the frequency response peaks; section 4 shows the resonance frequency "
-                     "lies below it.",
+                     "not where the frequency response peaks: the peak is where the denominator of "
+                     "|Y(j omega)|^2 is smallest (section 4), and that is lower.",
                 wrong=_wrong_damped),
         Mistake(name="peak in dB",
                 hint="Return the peak magnitude |Y(j omega_r)| in m/N, not in decibels.",
                 wrong=_wrong_peak_db),
+        Mistake(name="nan without the no-peak branch",
+                hint="Your omega_r is nan: for strong damping your formula takes the square root of a negative "
+                     "number. That is the case without a resonance peak: find for which damping it happens, "
+                     "and return omega_r = 0.0 and peak = 1/k there, as the exercise asks.",
+                predicate=_nan_without_peak, example=_nan_without_peak_example),
         Mistake(name="no peak case ignored",
-                hint="For zeta >= 1/sqrt(2) there is no resonance peak: |Y| falls monotonically from "
-                     "1/k at omega = 0, so return omega_r = 0 and peak = 1/k.",
+                hint="Your answer misses the case without a resonance peak: for strong damping the "
+                     "stationary point of the denominator lies at omega^2 <= 0, |Y| falls monotonically from "
+                     "1/k at omega = 0, and the exercise asks for omega_r = 0 and peak = 1/k then.",
                 wrong=_wrong_no_cutoff),
     ],
     hint="Check each entry separately: omega_n and zeta from m, b, k (section 3), then the maximum of "
-         "|Y(j omega)| over omega >= 0 (section 4), remembering the case zeta >= 1/sqrt(2). A numerical "
+         "|Y(j omega)| over omega >= 0 (section 4), remembering the damping for which there is no peak. A numerical "
          "maximum is accepted when it is within 0.1 % of omega_n and of the peak.",
 )
 

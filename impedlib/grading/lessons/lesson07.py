@@ -324,7 +324,7 @@ EX3 = Exercise(
                      "inside the object: your sign puts it outside.",
                 wrong=_w_sp_sign),
         Mistake(name="offset in mm",
-                hint="Keep SI units: the offset K^-1 f_push is in metres (N divided by N/m); do not "
+                hint="Keep SI units: a force (N) divided by a stiffness (N/m) is already in metres; do not "
                      "multiply it by 1000.",
                 wrong=_w_sp_mm),
         Mistake(name="offset instead of set point",
@@ -335,11 +335,13 @@ EX3 = Exercise(
                      "a stiffness?",
                 wrong=_w_sp_K_times_f),
         Mistake(name="element-wise division by the diagonal",
-                hint="With a full stiffness matrix the axes are coupled: solve K offset = f_push with "
-                     "np.linalg.solve(K, f_push) instead of dividing by the diagonal of K.",
+                hint="With a full stiffness matrix the axes are coupled: dividing by the diagonal of K "
+                     "ignores its off-diagonal terms. Undo the whole matrix (a linear solve), not its diagonal.",
                 wrong=_w_sp_diag),
     ],
-    hint="In static contact f_int = K (xi_c - xi_d) and f_push = -f_int.",
+    hint="Start from the static relation of section 4 (the force of the environment on the robot at rest), "
+         "replace f_int by -f_push and solve for the set point. Test by hand: with K = diag(250, 250) N/m and "
+         "f_push = (5, 0) N the set point lies 20 mm beyond the contact along +x.",
 )
 
 EXERCISES = [EX1, EX2, EX3]
