@@ -612,3 +612,18 @@ def test_a_gigantic_kernel_message_is_dropped_not_received(tmp_path):
         small = k.run("from IPython.display import publish_display_data\n"
                       "publish_display_data({'text/plain': 'y' * 1000})\n", 20)
         assert small.status == "ok" and small.payloads == ["y" * 1000]
+
+
+@pytest.mark.skipif(os.name != "posix" or os.geteuid() != 0, reason="harden() changes owners: root only")
+def test_harden_makes_a_tree_root_owned_and_read_only_to_others(tmp_path):
+    pkg = tmp_path / "site" / "pkg"
+    pkg.mkdir(parents=True)
+    mod = pkg / "mod.py"
+    mod.write_text("x = 1\n")
+    for p in (tmp_path / "site", pkg, mod):
+        os.chown(p, sandbox.NOBODY, sandbox.NOBODY)
+        os.chmod(p, 0o777 if p.is_dir() else 0o666)
+    assert sandbox.harden([str(tmp_path / "site")]) == [str(tmp_path / "site")]
+    for p, mode in ((tmp_path / "site", 0o755), (pkg, 0o755), (mod, 0o644)):
+        st = os.stat(p)
+        assert (st.st_uid, st.st_gid, st.st_mode & 0o777) == (0, 0, mode), p
