@@ -415,7 +415,26 @@ def task_coriolis_matrix(Lambda, J, M_inv, C, Jdot, Jbar) -> np.ndarray:
 
 
 class TaskTerms(NamedTuple):
-    """``M^-1``, ``Lambda`` and ``Jbar`` of one configuration (see :func:`task_terms`)."""
+    r"""``M^-1``, ``Lambda`` and ``Jbar`` of one configuration (see :func:`task_terms`).
+
+    A named tuple; its fields are also the constructor's parameters.
+
+    Parameters
+    ----------
+    M_inv : numpy.ndarray, shape (..., n, n)
+        Inverse joint-space inertia :math:`M^{-1}` (1/(kg m^2)), symmetric.
+    Lambda : numpy.ndarray, shape (..., m, m)
+        Task-space inertia :math:`\Lambda = (J M^{-1} J^T)^{-1}` (kg), symmetric.
+    Jbar : numpy.ndarray, shape (..., n, m)
+        Dynamically consistent inverse :math:`\bar J = M^{-1} J^T \Lambda` (rad/m) (Khatib 1987).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> terms = TaskTerms(np.eye(2), 2.0 * np.eye(2), np.eye(2))
+    >>> float(terms.Lambda[0, 0])
+    2.0
+    """
 
     M_inv: np.ndarray
     Lambda: np.ndarray
