@@ -106,8 +106,10 @@ def default_lectures() -> Path:
 def find_submissions(paths: Iterable[str | os.PathLike]) -> list[Path]:
     """Expand files and folders into the list of notebooks to grade (folders: ``*.ipynb`` below them).
 
-    Checkpoint copies (``.ipynb_checkpoints``) are skipped; a path given explicitly is always kept,
-    whatever its name, so a malformed upload still gets a report.
+    Folders are walked without following symlinked folders, one sub-folder per student
+    (``ann/02_stabilisation.ipynb``) or flat. Checkpoint copies (``.ipynb_checkpoints``) are skipped;
+    a path given explicitly is always kept, whatever its name, and so is a ``*.ipynb`` entry that is not
+    a plain file (a FIFO, a symlink), so a malformed upload still gets a report with the reason.
 
     Examples
     --------
