@@ -184,6 +184,20 @@ def _w_gentle_none(k_w, offset, f_max):
     return None if k_w * offset <= f_max else _gentle_stiffness(k_w, offset, f_max)
 
 
+def _finite_where_any_K(expected, got, case) -> bool:
+    # every K meets the limit (expected inf), but the answer returned a finite number
+    return (isinstance(expected, float) and math.isinf(expected) and isinstance(got, (int, float))
+            and not isinstance(got, bool) and math.isfinite(got))
+
+
+def _example_finite_where_any_K(expected, case):
+    # an answer with only the `offset <= 0` branch: its formula gives a negative K when k_w offset < f_max
+    k_w, offset, f_max = case.args
+    if math.isinf(expected) and offset > 0 and k_w * offset != f_max:
+        return f_max * k_w / (k_w * offset - f_max)
+    return expected
+
+
 _RIGID_HINT = ("You bounded K times the whole offset. The wall yields, so the robot sinks in and its spring is "
                "stretched by less than the offset: a stiffer K than that still meets the limit. Start from the "
                "steady force of section 2 and solve it for K.")
@@ -210,6 +224,11 @@ EX2 = Exercise(
                      "infinitely stiff controller meets the limit; your formula returns a negative or "
                      "meaningless K there. Return np.inf in that branch (and when there is no contact).",
                 wrong=_w_gentle_no_inf),
+        Mistake(name="finite K where every K meets the limit",
+                hint="On this case the wall alone, pushed in by the whole offset, presses with at most f_max: "
+                     "no stiffness is too stiff, yet your function returns a finite number. Decide that branch "
+                     "before solving for K, and return np.inf there, as the exercise says.",
+                predicate=_finite_where_any_K, example=_example_finite_where_any_K),
         Mistake(name="returned None in the 'any K' branch",
                 hint="Your function returns None when every stiffness meets the limit (k_w offset <= f_max, "
                      "or the target in front of the wall): return np.inf there, as the exercise says.",
