@@ -76,10 +76,10 @@ class ContactRecorder:
     def begin(self, t: float) -> None:
         """A segment (the stretch between two switches) starts at ``t`` (s)."""
         self._start = t
-        self._steps: list[tuple[float, float, object, np.ndarray]] = []   # (t_old, t_end, dense, probe times)
+        self._steps: list[tuple[float, float, object, list]] = []   # (t_old, t_end, dense, sample times)
         self._best = (0.0, t, -1, -1)                                      # (|f|, t, step index, probe index)
 
-    def observe(self, dense, t_old: float, t_end: float, ts: np.ndarray, mags) -> None:
+    def observe(self, dense, t_old: float, t_end: float, ts, mags) -> None:
         """Take in one accepted step ``[t_old, t_end]`` with ``|f_int|`` (N) ``mags`` at times ``ts`` in it."""
         self._steps.append((t_old, t_end, dense, ts))
         if len(ts) == 0:

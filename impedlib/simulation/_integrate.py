@@ -80,6 +80,37 @@ class _Samples:
             self.filled = stop
 
 
+class _RkPolynomial:
+    """An explicit Runge-Kutta step's interpolant, evaluated without scipy's per-call array set-up.
+
+    scipy's ``RkDenseOutput`` (RK23, RK45) is the polynomial ``y_old + h Q (x, x^2, ..., x^k)`` with
+    ``x = (t - t_old) / h``. This evaluates the same products in the same order (the same floats), with
+    plain-float powers for one time: the switch search evaluates it at every step's middle, the sampling
+    at the step's samples.
+    """
+
+    def __init__(self, dense):
+        self.t_old, self.h, self.Q, self.y_old = dense.t_old, dense.h, dense.Q, dense.y_old
+        self.k = dense.Q.shape[1]
+
+    def __call__(self, t):
+        if np.ndim(t) != 0:
+            x = (np.asarray(t, dtype=float) - self.t_old) / self.h
+            powers = np.cumprod(np.broadcast_to(x, (self.k, x.shape[0])), axis=0)
+            return self.h * (self.Q @ powers) + self.y_old[:, None]
+        x = (t - self.t_old) / self.h
+        powers = [x]
+        for _ in range(self.k - 1):
+            powers.append(powers[-1] * x)
+        return self.h * (self.Q @ np.array(powers)) + self.y_old
+
+
+def _interpolant(solver):
+    """The solver's dense output for its last step (with a fast single-time form for RK23 and RK45)."""
+    dense = solver.dense_output()
+    return _RkPolynomial(dense) if type(dense).__name__ == "RkDenseOutput" and hasattr(dense, "Q") else dense
+
+
 def _exceeds(y: np.ndarray, limit: float) -> bool:
     """True when a component of ``y`` is larger in magnitude than ``limit`` (or infinite).
 
@@ -150,31 +181,28 @@ def _segment(solver, loop: ClosedLoop, samples: _Samples, switches: SwitchFinder
             t_new, y_new = float(solver.t), solver.y
             steps += 1
             if _exceeds(y_new, divergence_limit):
-                raise _runaway(solver.dense_output(), t_old, t_new, y_new, divergence_limit, samples)
+                raise _runaway(_interpolant(solver), t_old, t_new, y_new, divergence_limit, samples)
             if contacts is None:                    # no switching functions: just the samples
                 if samples.due(t_new) or solver.status == "finished":
-                    samples.fill(solver.dense_output(), t_new, last=solver.status == "finished")
+                    samples.fill(_interpolant(solver), t_new, last=solver.status == "finished")
                 continue
-            dense = solver.dense_output()
+            dense = _interpolant(solver)
+            switch = None
             if switches.active:
-                ts = t_old + (t_new - t_old) * PROBES
-                ts[-1] = t_new
-                ys = dense(ts)
+                ts = [t_old + (t_new - t_old) * f for f in PROBES[:-1]] + [t_new]
+                ys = [dense(t) for t in ts[:-1]] + [y_new]
                 switch = switches.find(dense, t_old, ts, ys)
-            else:
-                ts, ys, switch = np.array([t_new]), y_new[:, None], None
             if switch is None:
                 samples.fill(dense, t_new, last=solver.status == "finished")
-                contacts.observe(dense, t_old, t_new, ts[-1:], [loop.force_magnitude(t_new, y_new)])
+                contacts.observe(dense, t_old, t_new, [t_new], [loop.force_magnitude(t_new, y_new)])
                 continue
             y_switch = dense(switch.t)
             if switch.t > t_old:
                 samples.fill(dense, switch.t)
-                keep = ts < switch.t                # the force at the switch itself belongs to neither side
-                if not np.any(keep):
-                    ts = np.array([0.5 * (t_old + switch.t)])
-                    ys, keep = dense(ts), np.array([True])
-                contacts.observe(dense, t_old, switch.t, ts[keep], loop.force_magnitudes(ts[keep], ys[:, keep]))
+                # the force at the switch itself belongs to neither side; a step cut short is seen at its middle
+                inside = [t for t in ts if t < switch.t] or [0.5 * (t_old + switch.t)]
+                mags = loop.force_magnitudes(np.array(inside), np.column_stack([dense(t) for t in inside]))
+                contacts.observe(dense, t_old, switch.t, inside, mags)
             return switch, switch.t, y_switch, steps
     except (Diverged, LoopError) as exc:
         exc.steps = steps

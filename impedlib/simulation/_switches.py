@@ -28,7 +28,7 @@ __all__ = ["PROBES", "Switch", "SwitchFinder", "crossed", "first_crossing", "hid
 
 EPS = float(np.finfo(float).eps)
 
-PROBES = np.array([0.5, 1.0])
+PROBES = (0.5, 1.0)
 """Fractions of a step at which the switching functions are tested (the last one is the step's end). With
 the step's start these are three points: enough for the parabola of :func:`hidden_crossing`."""
 
@@ -224,7 +224,7 @@ class SwitchFinder:
         self.warning: str | None = None
         self._stalled = 0
 
-    def find(self, dense, t_old: float, ts: np.ndarray, ys: np.ndarray) -> Switch | None:
+    def find(self, dense, t_old: float, ts: Sequence[float], ys: Sequence[np.ndarray]) -> Switch | None:
         """The earliest switch within one accepted step, or None (then the step's end values are kept).
 
         Parameters
@@ -233,16 +233,16 @@ class SwitchFinder:
             The step's interpolant.
         t_old : float
             The step's start (s).
-        ts : ndarray, shape (k,)
+        ts : sequence of float
             Probe times inside the step, increasing, the last one the step's end.
-        ys : ndarray, shape (size, k)
-            The state at the probe times.
+        ys : sequence of ndarray
+            The state at each probe time.
         """
         best: tuple[float, int, float, float] | None = None   # (root, index, bracket end, value there)
         ends = list(self.values)
-        times = [t_old, *ts.tolist()]
+        times = [t_old, *ts]
         for k, g in enumerate(self.functions):
-            values = [self.values[k]] + [g(ts[j], ys[:, j]) for j in range(len(ts))]
+            values = [self.values[k]] + [g(t, y) for t, y in zip(ts, ys, strict=True)]
             self.scale[k] = max(self.scale[k], max(abs(v) for v in values))
             floor = _FLOOR * self.scale[k]
             bracket = first_crossing(times, values, floor) or hidden_crossing(g, dense, times, values, floor)
