@@ -259,6 +259,13 @@ def _w_M_not_Minv(M, J, u):
     return float(1.0 / (u @ J @ M @ J.T @ u))
 
 
+def _w_pinv_inertia(M, J, u):
+    # Lambda taken as pinv(J)^T M pinv(J): right for a square J, not for a redundant arm
+    u = _unit(u)
+    Jp = np.linalg.pinv(J)
+    return float(1.0 / (u @ np.linalg.inv(Jp.T @ M @ Jp) @ u))
+
+
 def _w_transposed(M, J, u):
     u = _unit(u)
     return float(1.0 / (u @ J.T @ np.linalg.solve(M, J) @ u))
@@ -295,6 +302,12 @@ EX2 = Exercise(
                 hint="A joint torque tau produces the joint acceleration M^-1 tau (at rest). Follow the push "
                      "through the chain force -> torques -> joint accelerations -> tip acceleration.",
                 wrong=_w_M_not_Minv),
+        Mistake(name="pseudo-inverse for the task inertia",
+                hint="J^-T M J^-1 holds only for a square J. On a redundant arm pinv(J) picks the joint motion "
+                     "of least norm, not the one the arm's inertia chooses, so pinv(J)^T M pinv(J) is not the "
+                     "task inertia (section 3). Follow the push through torques and joint accelerations "
+                     "instead: that needs no inverse of J.",
+                wrong=_w_pinv_inertia),
         Mistake(name="transposed Jacobians",
                 hint="Forces map to torques with J^T (2 -> n) and joint accelerations to the tip with J "
                      "(n -> 2): the product in task space is J (...) J^T, 2 x 2, whatever n is.",
