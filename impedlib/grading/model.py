@@ -46,9 +46,11 @@ class Case:
     ----------
     name : str
         Short, unique within the exercise; shown in feedback (``"q = [0.3, -1.2] rad, qd = 0"``).
-    args, kwargs
-        The arguments (impedlib objects, arrays, floats).
-    description : str
+    args : tuple, optional
+        The positional arguments (impedlib objects, arrays, floats); a list is turned into a tuple.
+    kwargs : dict, optional
+        The keyword arguments, by name.
+    description : str, optional
         One sentence on what the case tests, shown when it fails.
 
     Examples
@@ -128,7 +130,31 @@ class Mistake:
             self.example = getattr(self.predicate, "example", None)
 
     def make_example(self, expected: Any, case: Case | None = None) -> Any:
-        """The wrong output this mistake produces for ``expected`` (needs ``example``)."""
+        """The wrong output this mistake produces for ``expected`` (needs ``example``).
+
+        Parameters
+        ----------
+        expected : Any
+            The reference's output on a case.
+        case : Case, optional
+            The case, passed on to an ``example(expected, case)`` that takes it.
+
+        Returns
+        -------
+        Any
+            The output a student making this mistake would give.
+
+        Raises
+        ------
+        SpecError
+            The mistake has no ``example``.
+
+        Examples
+        --------
+        >>> from impedlib.grading import negated
+        >>> Mistake("sign", hint="Check the sign.", predicate=negated()).make_example(2.0)
+        -2.0
+        """
         if self.example is None:
             raise SpecError(f"Mistake {self.name!r} has no example")
         return call_flexible(self.example, expected, case)
@@ -151,12 +177,14 @@ class Exercise:
         The name the exercise cell defines (the check cell is ``check(id, answer_name)``).
     kind : {"function", "value"}
         A function called on each case, or a value (one implicit case).
+    reference : callable
+        ``reference(*case.args, **case.kwargs)`` (``reference()`` for values): the expected output.
     cases : list of Case, or callable(rng) -> list of Case
         Called with ``numpy.random.default_rng(seed)``. For ``kind="value"``: empty (one implicit case
         named after ``answer_name``) or one Case without arguments (to name and describe it).
-    reference : callable
-        ``reference(*case.args, **case.kwargs)`` (``reference()`` for values): the expected output.
     compare : Compare or callable(expected, got, case) -> str | None
+        Judges an output against the reference's: None when it passes, else the message the student
+        reads (default ``Compare()``).
     mistakes : list of Mistake
         Tested in order on each failing case; the first that reproduces the answer there, and that no
         other case contradicts, gives its hint (see :func:`impedlib.grading.engine.judge`).
@@ -321,10 +349,29 @@ class Exercise:
     def hidden_cases(self, rng: np.random.Generator) -> list[Case]:
         """Fresh cases from ``random_cases(rng)``, each renamed ``"hidden: <name>"`` (none without it).
 
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            The generator handed to ``random_cases``.
+
+        Returns
+        -------
+        list of Case
+            The drawn cases (names made unique), or an empty list when the exercise has no
+            ``random_cases``.
+
         Raises
         ------
         SpecError
             ``random_cases`` returned something other than a list of Case (or no cases).
+
+        Examples
+        --------
+        >>> ex = Exercise(id="99.3", title="double", points=1, answer_name="double", kind="function",
+        ...               reference=lambda x: 2 * x, cases=[Case("one", args=(1.0,))],
+        ...               random_cases=lambda rng: [Case("x", args=(rng.uniform(),))])
+        >>> [c.name for c in ex.hidden_cases(np.random.default_rng(0))]
+        ['hidden: x']
         """
         if self.random_cases is None:
             return []
@@ -345,6 +392,29 @@ class Exercise:
 
         The rng is ``numpy.random.default_rng([seed, lesson, k])`` for exercise ``"lesson.k"``, so each
         exercise of a grading run gets its own stream and a run is replayed from its seed alone.
+
+        Parameters
+        ----------
+        seed : int
+            The grading run's seed, non-negative (recorded in its report).
+
+        Returns
+        -------
+        list of Case
+            :meth:`build_cases` followed by :meth:`hidden_cases`.
+
+        Raises
+        ------
+        SpecError
+            ``seed`` is not a non-negative integer.
+
+        Examples
+        --------
+        >>> ex = Exercise(id="99.3", title="double", points=1, answer_name="double", kind="function",
+        ...               reference=lambda x: 2 * x, cases=[Case("one", args=(1.0,))],
+        ...               random_cases=lambda rng: [Case("x", args=(rng.uniform(),))])
+        >>> [c.name for c in ex.grading_cases(seed=7)]
+        ['one', 'hidden: x']
         """
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise SpecError(f"Exercise {self.id}: seed must be a non-negative integer, got {seed!r}")
@@ -361,6 +431,7 @@ class CaseOutcome:
     name : str
         The case's name.
     status : {"passed", "failed", "error", "unanswered"}
+        The verdict on this case (default ``"passed"``).
     message : str
         What differs, or the error the answer raised ("" when passed).
     mistake : str or None
