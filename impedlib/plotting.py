@@ -93,6 +93,7 @@ def plot_phase_portrait(data, joint: int = 0, ax=None, *, mark_start: bool = Tru
     joint : int
         Joint (column) to show for Trajectories (0-based).
     ax : matplotlib.axes.Axes, optional
+        Axes to draw into (default: a new figure).
     mark_start : bool
         Mark every initial state with a dot (one extra line artist holding all of them).
     wrap : bool
@@ -312,14 +313,17 @@ def plot_arm(arm, q, ax=None, *, wall=None, crank=None, target=None, color="C0",
     q : array_like (n,)
         Joint angles (rad; joint 1 from +x, later ones relative).
     ax : matplotlib.axes.Axes, optional
+        Axes to draw into (default: a new figure).
     wall : Wall or (point, normal), optional
         Draw the wall's surface line (one more line).
     crank : Crank or (center, radius), optional
         Draw the crank circle (a patch) and its centre (one more line).
     target : array_like (2,), optional
         Mark a target point (one more line).
-    color, alpha
-        Style of the links.
+    color : matplotlib color, optional
+        Colour of the links (default ``"C0"``).
+    alpha : float, optional
+        Opacity of the links, 0 to 1 (default 1).
     limits : bool
         Set equal aspect and limits that hold the whole workspace.
 
