@@ -5,9 +5,9 @@ environment's ``events()``, see ``CONTRIBUTING.md``). The search follows scipy's
 ``solve_ivp`` (sign test over each accepted step, root of ``g(t, y(t)) = 0`` on the step's interpolant by
 Brent's method, Brent 1973, ch. 4), with two additions for contacts:
 
-- the sign is also tested at the middle of the step (:data:`PROBES`), and where the middle is closer to
-  zero than both ends a parabola through the three predicts whether the function crossed zero in between
-  (:func:`hidden_crossing`), so a contact made and broken within one step is not missed;
+- the sign is also tested at the middle of the step (:data:`PROBES`), and a parabola through the start,
+  middle and end predicts whether the function crossed zero and back in between (:func:`hidden_crossing`),
+  so a contact made and broken within one step is not missed;
 - sign flips smaller than a round-off floor (a tiny fraction of the largest magnitude the function has
   shown) are ignored, so a function that hovers at zero in a resting contact does not chatter.
 
@@ -142,9 +142,10 @@ def hidden_crossing(fun: Callable[[float, np.ndarray], float], dense, times: Seq
                     values: Sequence[float], floor: float) -> tuple[float, float, float, float] | None:
     """A brief excursion across zero between probes that all have one sign (a grazing contact).
 
-    Where a probe is closer to zero than both its neighbours, the parabola through the three predicts the
-    function's extremum. If that crosses zero, the extremum is searched on the interpolant (bounded Brent,
-    Brent 1973, ch. 5) and, if it really crosses, the bracket from the left neighbour to it is returned.
+    For each three neighbouring probes of one sign, the parabola through them predicts the function's
+    extremum. If the extremum lies between the outer two and the parabola crosses zero there, the extremum
+    is searched on the interpolant (bounded Brent, Brent 1973, ch. 5) and, if the function really crosses,
+    the bracket from the left probe to the extremum is returned.
 
     Returns
     -------
@@ -154,25 +155,31 @@ def hidden_crossing(fun: Callable[[float, np.ndarray], float], dense, times: Seq
     Examples
     --------
     >>> bump = lambda t, y: 1e-3 - (y[0] - 0.4) ** 2       # positive only for |t - 0.4| < 0.0316
-    >>> a, b, ga, gb = hidden_crossing(bump, lambda t: np.array([t]), [0.0, 0.5, 1.0],
-    ...                                [bump(t, [t]) for t in (0.0, 0.5, 1.0)], 1e-12)
+    >>> line = lambda t: np.array([t])
+    >>> a, b, ga, gb = hidden_crossing(bump, line, [0.0, 0.5, 1.0], [bump(t, [t]) for t in (0.0, 0.5, 1.0)],
+    ...                                1e-12)
     >>> a, round(b, 6), gb > 0
     (0.0, 0.4, True)
+    >>> late = lambda t, y: 5e-3 - (y[0] - 0.9) ** 2      # the end is closer to zero than the middle
+    >>> a, b, ga, gb = hidden_crossing(late, line, [0.0, 0.5, 1.0], [late(t, [t]) for t in (0.0, 0.5, 1.0)],
+    ...                                1e-12)
+    >>> a, round(b, 6), gb > 0
+    (0.0, 0.9, True)
     """
     for j in range(1, len(times) - 1):
         g0, g1, g2 = values[j - 1], values[j], values[j + 1]
         side = 1.0 if g1 > 0 else -1.0
-        if g1 == 0.0 or side * g0 <= 0.0 or side * g2 <= 0.0 or abs(g1) > min(abs(g0), abs(g2)):
+        if g1 == 0.0 or side * g0 <= 0.0 or side * g2 <= 0.0:
             continue
         t0, t1, t2 = times[j - 1], times[j], times[j + 1]
-        # the vertex of the parabola through the three probes (divided differences)
+        # the parabola through the three probes, in Newton's divided-difference form
         d01, d12 = (g1 - g0) / (t1 - t0), (g2 - g1) / (t2 - t1)
         curvature = (d12 - d01) / (t2 - t0)
         if side * curvature <= 0.0:
-            continue
+            continue                                   # it bends away from zero: no extremum toward it
         t_v = 0.5 * (t0 + t1) - d01 / (2.0 * curvature)
-        if side * (g0 + d01 * (t_v - t0) + curvature * (t_v - t0) * (t_v - t1)) > 0.0:
-            continue                                   # the parabola stays on one side: no excursion
+        if not t0 < t_v < t2 or side * (g0 + d01 * (t_v - t0) + curvature * (t_v - t0) * (t_v - t1)) > 0.0:
+            continue                                   # the parabola stays on one side between the probes
         found = minimize_scalar(lambda t, s=side: s * fun(t, dense(t)), bounds=(t0, t2), method="bounded",
                                 options={"xatol": 4 * EPS * max(1.0, abs(t2))})
         g_min = side * float(found.fun)
