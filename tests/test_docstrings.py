@@ -1,11 +1,13 @@
 """The public API's docstrings follow numpydoc: every parameter documented, and paired functions point to
 each other under "See Also".
 
-The public API is every name ``impedlib`` exports at the top level (with the public methods of its
-classes) and every name in the ``__all__`` of ``impedlib.frequency``, ``impedlib.plotting``,
-``impedlib.energy`` and ``impedlib.grading``. numpydoc's own validator reads each docstring; the checks
-kept here are those a reader depends on: a docstring exists (GL08), every parameter of the signature is
-documented (PR01) and no documented parameter is missing from it (PR02).
+The public API is every name ``impedlib`` exports at the top level and every name in the ``__all__`` of
+the science subpackages (``impedlib.plants``, ``impedlib.controllers``, ``impedlib.environments``,
+``impedlib.references``, ``impedlib.simulation``, ``impedlib.frequency``, ``impedlib.plotting``,
+``impedlib.energy``) and of ``impedlib.grading``, with the public methods of each class. numpydoc's own
+validator reads each docstring; the checks kept here are those a reader depends on: a docstring exists
+(GL08), every parameter of the signature is documented (PR01), none is documented without a type (PR04) or
+without a description (PR07), and no documented parameter is missing from the signature (PR02).
 """
 
 from __future__ import annotations
@@ -20,8 +22,10 @@ docscrape = pytest.importorskip("numpydoc.docscrape")
 
 import impedlib  # noqa: E402
 
-CHECKED_CODES = ("GL08", "PR01", "PR02")
-MODULES_WITH_ALL = ("impedlib.frequency", "impedlib.plotting", "impedlib.energy", "impedlib.grading")
+CHECKED_CODES = ("GL08", "PR01", "PR02", "PR04", "PR07")
+MODULES_WITH_ALL = ("impedlib.plants", "impedlib.controllers", "impedlib.environments", "impedlib.references",
+                    "impedlib.simulation", "impedlib.frequency", "impedlib.plotting", "impedlib.energy",
+                    "impedlib.grading")
 
 #: pairs a reader goes between; each side's "See Also" names the other
 PAIRS = [
@@ -35,30 +39,42 @@ PAIRS = [
     ("impedlib.PlanarArm.end_effector", "impedlib.PlanarArm.jacobian"),
     ("impedlib.PlanarArm.mass_matrix", "impedlib.PlanarArm.coriolis_matrix"),
     ("impedlib.lyapunov_function", "impedlib.lyapunov_check"),
+    ("impedlib.simulate", "impedlib.Trajectory"),
 ]
+
+
+def _add(found: dict[str, object], dotted: str, obj: object) -> None:
+    """Record ``obj`` under ``dotted`` (unless found under another name) and, for a class, each public
+    method it defines itself."""
+    if any(seen is obj for seen in found.values()):
+        return
+    found[dotted] = obj
+    if inspect.isclass(obj):
+        for attr, member in vars(obj).items():
+            if attr.startswith("_") or not (inspect.isfunction(member) or isinstance(member, (classmethod,
+                                                                                                staticmethod))):
+                continue
+            found.setdefault(f"{dotted}.{attr}", getattr(obj, attr))
+
+
+def _is_exception(obj) -> bool:
+    # exceptions: a one-line docstring is their documentation
+    return isinstance(obj, type) and issubclass(obj, BaseException)
 
 
 def _public_objects() -> dict[str, object]:
     found: dict[str, object] = {}
     for name in impedlib.__all__:
-        if name.startswith("__"):
-            continue
         obj = getattr(impedlib, name)
-        if isinstance(obj, type) and issubclass(obj, BaseException):
-            continue  # exceptions: a one-line docstring is their documentation
-        found[f"impedlib.{name}"] = obj
-        if inspect.isclass(obj):
-            for attr, member in vars(obj).items():
-                if attr.startswith("_") or not (inspect.isfunction(member) or isinstance(member, (classmethod,
-                                                                                                    staticmethod))):
-                    continue
-                found[f"impedlib.{name}.{attr}"] = getattr(obj, attr)
+        if name.startswith("__") or _is_exception(obj):
+            continue
+        _add(found, f"impedlib.{name}", obj)
     for module_name in MODULES_WITH_ALL:
         module = importlib.import_module(module_name)
         for name in getattr(module, "__all__", []):
             obj = getattr(module, name)
-            if callable(obj) and not (isinstance(obj, type) and issubclass(obj, BaseException)):
-                found.setdefault(f"{module_name}.{name}", obj)
+            if callable(obj) and not _is_exception(obj):
+                _add(found, f"{module_name}.{name}", obj)
     return found
 
 
@@ -119,3 +135,19 @@ def test_the_validator_flags_an_undocumented_parameter():
 
     result = numpydoc_validate.validate(docscrape.get_doc_object(f))
     assert any(code == "PR01" for code, _ in result["errors"])
+
+
+def test_the_validator_flags_a_parameter_without_type_or_description():
+    def f(x, y):
+        """Add.
+
+        Parameters
+        ----------
+        x
+            First.
+        y : float
+        """
+        return x + y
+
+    codes = {code for code, _ in numpydoc_validate.validate(docscrape.get_doc_object(f))["errors"]}
+    assert {"PR04", "PR07"} <= codes & set(CHECKED_CODES)
