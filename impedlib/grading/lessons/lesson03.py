@@ -199,8 +199,9 @@ COMPUTED_TORQUE = Exercise(
     mistakes=[
         Mistake(name="the regulation law used for tracking",
                 hint="You used the lecture's regulation law, which is made for a constant target. A moving "
-                     "reference needs the tracking form of section 2 (what does the reference's own motion "
-                     "add to the desired acceleration, and which velocity should be damped?).",
+                     "reference drives the error through the terms section 2 shows on the right-hand side: choose "
+                     "the desired acceleration so that they vanish (what does the reference's own motion add, "
+                     "and which velocity should be damped?).",
                 wrong=_ct_regulation),
         Mistake(name="missing Coriolis term",
                 hint="Your torque leaves the Coriolis/centrifugal torques uncancelled: the law cancels ALL of "
