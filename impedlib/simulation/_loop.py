@@ -22,7 +22,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..errors import ParameterError, ShapeError
+from ..errors import ImpedlibError, ParameterError, ShapeError
 
 __all__ = ["ClosedLoop", "Diverged", "LoopError"]
 
@@ -30,8 +30,9 @@ _NO_STATE = np.zeros(0)
 _NO_STATE.flags.writeable = False       # the z of an environment without a state: shared, so read-only
 
 
-class Diverged(Exception):
-    """Internal: the loop ran away at time ``t`` (s); ``reason`` says how."""
+class Diverged(ImpedlibError):
+    """Internal: the loop ran away at time ``t`` (s); ``reason`` says how (simulate turns it into a
+    :class:`~impedlib.errors.SimulationDivergedError`)."""
 
     def __init__(self, t: float, reason: str):
         super().__init__(reason)
@@ -39,8 +40,9 @@ class Diverged(Exception):
         self.reason = reason
 
 
-class LoopError(Exception):
-    """Internal: the controller, the environment or the plant raised ``error`` at time ``t`` (s)."""
+class LoopError(ImpedlibError):
+    """Internal: the controller, the environment or the plant raised ``error`` at time ``t`` (s) (simulate
+    raises ``error`` itself, with the time and the samples on it)."""
 
     def __init__(self, t: float, error: Exception):
         super().__init__(str(error))
