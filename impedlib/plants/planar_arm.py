@@ -322,6 +322,7 @@ class PlanarArm:
         Returns
         -------
         PlanarArm
+            The new arm.
 
         Examples
         --------
@@ -353,6 +354,7 @@ class PlanarArm:
         Returns
         -------
         PlanarArm
+            The new arm (``com = lengths``, ``inertias = 0``).
 
         Examples
         --------
@@ -379,6 +381,7 @@ class PlanarArm:
         Returns
         -------
         str
+            A header line and one row per link (units in the column titles).
 
         Examples
         --------
@@ -466,6 +469,7 @@ class PlanarArm:
         Returns
         -------
         numpy.ndarray, shape (..., n, n)
+            M(q) (kg m^2), symmetric positive definite.
 
         See Also
         --------
@@ -497,6 +501,7 @@ class PlanarArm:
         Returns
         -------
         numpy.ndarray, shape (..., n, n, n)
+            ``out[..., a, b, k] = dM_ab/dq_k`` (kg m^2/rad).
 
         Notes
         -----
@@ -549,6 +554,7 @@ class PlanarArm:
         Returns
         -------
         numpy.ndarray, shape (..., n, n)
+            C(q, qd) (N m s/rad); ``Mdot - 2C`` is skew-symmetric.
 
         See Also
         --------
@@ -582,6 +588,7 @@ class PlanarArm:
         Returns
         -------
         numpy.ndarray, shape (..., n)
+            ``C(q, qd) qd`` (N m).
 
         See Also
         --------
@@ -622,6 +629,7 @@ class PlanarArm:
         Returns
         -------
         numpy.ndarray, shape (..., n)
+            g(q) (N m).
 
         Notes
         -----
@@ -646,6 +654,7 @@ class PlanarArm:
         Returns
         -------
         numpy.ndarray, shape (..., n)
+            ``B qd`` (N m).
 
         Examples
         --------
@@ -667,6 +676,7 @@ class PlanarArm:
         Returns
         -------
         numpy.ndarray, shape (..., n)
+            The joint torques ``tau`` (N m).
 
         See Also
         --------
@@ -763,6 +773,7 @@ class PlanarArm:
         Returns
         -------
         numpy.ndarray, shape (..., n + 1, 2)
+            Rows: the base (the origin), joints 2..n, the tip (m).
 
         Examples
         --------
@@ -785,6 +796,7 @@ class PlanarArm:
         Returns
         -------
         numpy.ndarray, shape (..., 2)
+            The tip position (m) in the base frame.
 
         See Also
         --------
@@ -811,6 +823,7 @@ class PlanarArm:
         Returns
         -------
         numpy.ndarray, shape (..., 2, n)
+            J(q) (m/rad).
 
         See Also
         --------
@@ -844,6 +857,7 @@ class PlanarArm:
         Returns
         -------
         numpy.ndarray, shape (..., 2, n)
+            ``Jdot(q, qd)`` (m/(rad s)).
 
         See Also
         --------
@@ -879,6 +893,7 @@ class PlanarArm:
         Returns
         -------
         numpy.ndarray, shape (..., 2)
+            The tip velocity (m/s).
 
         Examples
         --------
@@ -901,6 +916,7 @@ class PlanarArm:
         Returns
         -------
         float or numpy.ndarray, shape (...)
+            The kinetic energy (J); a float for one state.
 
         Examples
         --------
@@ -922,6 +938,7 @@ class PlanarArm:
         Returns
         -------
         float or numpy.ndarray, shape (...)
+            The potential energy (J), zero at the base's height; a float for one state.
 
         Examples
         --------
@@ -943,6 +960,7 @@ class PlanarArm:
         Returns
         -------
         float or numpy.ndarray, shape (...)
+            The mechanical energy (J); a float for one state.
 
         Examples
         --------
@@ -977,6 +995,7 @@ class PlanarArm:
         Returns
         -------
         numpy.ndarray, shape (..., 2, 2)
+            Lambda(q) (kg), symmetric positive definite.
 
         Raises
         ------
@@ -1014,6 +1033,7 @@ class PlanarArm:
         Returns
         -------
         numpy.ndarray, shape (..., 2, 2)
+            mu(q, qd) (N s/m).
 
         See Also
         --------
@@ -1045,6 +1065,7 @@ class PlanarArm:
         Returns
         -------
         numpy.ndarray, shape (..., 2)
+            F_g (N), the task-space force gravity exerts.
 
         Examples
         --------

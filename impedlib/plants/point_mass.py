@@ -59,6 +59,7 @@ class PointMass:
         Returns
         -------
         str
+            One line: mass, dimension, no gravity.
 
         Examples
         --------
@@ -85,6 +86,7 @@ class PointMass:
         Returns
         -------
         numpy.ndarray, shape (..., dim)
+            The acceleration (m/s^2).
 
         See Also
         --------
@@ -131,6 +133,7 @@ class PointMass:
         Returns
         -------
         numpy.ndarray, shape (..., dim)
+            The control force ``f`` (N).
 
         See Also
         --------
@@ -159,6 +162,7 @@ class PointMass:
         Returns
         -------
         numpy.ndarray, shape (..., dim, dim)
+            ``m I`` (kg).
 
         Examples
         --------
@@ -180,6 +184,7 @@ class PointMass:
         Returns
         -------
         numpy.ndarray, shape (..., dim)
+            Zeros (N).
 
         Examples
         --------
@@ -199,6 +204,7 @@ class PointMass:
         Returns
         -------
         numpy.ndarray, shape (..., dim)
+            Zeros (N).
 
         Examples
         --------
@@ -219,6 +225,7 @@ class PointMass:
         Returns
         -------
         numpy.ndarray, shape (..., dim)
+            The position ``x`` (m), a copy.
 
         See Also
         --------
@@ -242,6 +249,7 @@ class PointMass:
         Returns
         -------
         numpy.ndarray, shape (..., dim)
+            The velocity ``v`` (m/s), a copy.
 
         Examples
         --------
@@ -262,6 +270,7 @@ class PointMass:
         Returns
         -------
         numpy.ndarray, shape (..., dim, dim)
+            The identity (m/m).
 
         See Also
         --------
@@ -286,6 +295,7 @@ class PointMass:
         Returns
         -------
         float or numpy.ndarray, shape (...)
+            The kinetic energy (J); a float for one state.
 
         Examples
         --------
@@ -307,6 +317,7 @@ class PointMass:
         Returns
         -------
         float or numpy.ndarray, shape (...)
+            Zero (J); a float for one state.
 
         Examples
         --------
@@ -328,6 +339,7 @@ class PointMass:
         Returns
         -------
         float or numpy.ndarray, shape (...)
+            The mechanical energy (J); a float for one state.
 
         Examples
         --------
