@@ -73,10 +73,14 @@ class _Samples:
         """Samples up to ``t_end`` (s) from ``dense``; all remaining samples if ``last``."""
         if not (last or self.due(t_end)):
             return
+        i = self.filled
+        if not last and (i + 1 == len(self.grid) or self.grid[i + 1] > t_end):
+            self.y[i] = dense(min(float(self.grid[i]), t_end))          # one sample: the single-time form
+            self.filled = i + 1
+            return
         stop = len(self.grid) if last else int(np.searchsorted(self.grid, t_end, side="right"))
-        if stop > self.filled:
-            times = np.minimum(self.grid[self.filled:stop], t_end)
-            self.y[self.filled:stop] = dense(times).T
+        if stop > i:
+            self.y[i:stop] = dense(np.minimum(self.grid[i:stop], t_end)).T
             self.filled = stop
 
 
