@@ -127,6 +127,11 @@ def impedance(m: float, b: float, k: float, form: str = "velocity", *,
     name : str, optional
         Defaults to ``"Zv_msd"`` (velocity form) or ``"Zx_msd"`` (position form).
 
+    Returns
+    -------
+    control.TransferFunction
+        Z(s), named: F/V (N s/m) or F/X (N/m).
+
     Raises
     ------
     ParameterError
@@ -165,6 +170,11 @@ def resistor(R: float, *, name: str = "Z_R") -> ct.TransferFunction:
     name : str
         Name of the returned system.
 
+    Returns
+    -------
+    control.TransferFunction
+        Z(s) = R (ohm).
+
     Examples
     --------
     >>> complex(resistor(50.0)(1j))
@@ -183,6 +193,11 @@ def inductor(L: float, *, name: str = "Z_L") -> ct.TransferFunction:
     name : str
         Name of the returned system.
 
+    Returns
+    -------
+    control.TransferFunction
+        Z(s) = L s (ohm).
+
     Examples
     --------
     >>> complex(inductor(0.5)(2j))
@@ -200,6 +215,11 @@ def capacitor(C: float, *, name: str = "Z_C") -> ct.TransferFunction:
         The capacitance (F), > 0.
     name : str
         Name of the returned system.
+
+    Returns
+    -------
+    control.TransferFunction
+        Z(s) = 1 / (C s) (ohm).
 
     Examples
     --------
@@ -226,6 +246,11 @@ def series(*Z, name: str = "Z_series") -> ct.TransferFunction:
         SISO impedances (a list or tuple of them is accepted too).
     name : str
         Name of the result.
+
+    Returns
+    -------
+    control.TransferFunction
+        The sum Z_1 + Z_2 + ... (in the parts' common unit).
 
     See Also
     --------
@@ -257,6 +282,11 @@ def parallel(*Z, name: str = "Z_parallel") -> ct.TransferFunction:
         SISO impedances (a list or tuple of them is accepted too).
     name : str
         Name of the result.
+
+    Returns
+    -------
+    control.TransferFunction
+        Z = 1 / (1/Z_1 + 1/Z_2 + ...) (in the parts' common unit).
 
     See Also
     --------
@@ -437,6 +467,12 @@ def magnitude_phase(Z, omega, deg: bool = True):
     deg : bool
         Phase in degrees (default) or radians, wrapped to (-180, 180] (or (-pi, pi]).
 
+    Returns
+    -------
+    mag, phase : float or numpy.ndarray
+        |Z(j omega)| in the system's units and the phase (deg or rad); floats for a scalar ``omega``,
+        arrays shaped like ``omega`` otherwise.
+
     Notes
     -----
     At a pole on the imaginary axis the magnitude is ``inf`` and the phase is that of the limit from
@@ -484,6 +520,11 @@ def natural_frequency(m: float, b: float, k: float) -> float:
     m, b, k : float
         Mass (kg) > 0, damping (N s/m) >= 0, stiffness (N/m) > 0.
 
+    Returns
+    -------
+    float
+        omega_n (rad/s).
+
     Examples
     --------
     >>> natural_frequency(1.0, 0.4, 4.0)
@@ -500,6 +541,11 @@ def damping_ratio(m: float, b: float, k: float) -> float:
     ----------
     m, b, k : float
         Mass (kg) > 0, damping (N s/m) >= 0, stiffness (N/m) > 0.
+
+    Returns
+    -------
+    float
+        zeta (dimensionless): below 1 underdamped, 1 critically damped, above 1 overdamped.
 
     Examples
     --------

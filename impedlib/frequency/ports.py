@@ -68,6 +68,11 @@ def interaction_port(m: float, K: float, B: float, *, b: float = 0.0, M_d: float
     name : str
         Name of the returned system.
 
+    Returns
+    -------
+    control.TransferFunction
+        The port's velocity-form impedance Z(s) = F/V (N s/m).
+
     Examples
     --------
     >>> Z = interaction_port(1.0, K=100.0, B=10.0, M_d=0.2)       # ideal inertia shaping: 0.2 s + 10 + 100/s

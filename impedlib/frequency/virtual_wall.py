@@ -47,6 +47,11 @@ def virtual_wall_is_passive(K: float, B: float, T: float, b: float) -> bool:
     b : float
         Physical damping of the device (N s/m), >= 0.
 
+    Returns
+    -------
+    bool
+        True when b > K T / 2 + |B| (the condition is strict).
+
     See Also
     --------
     virtual_wall_max_stiffness : the largest K that satisfies the condition.
