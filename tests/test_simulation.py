@@ -13,6 +13,7 @@ from impedlib.environments import Spring, Wall
 from impedlib.errors import ParameterError, ShapeError, SimulationDivergedError, SingularConfigurationError
 from impedlib.plants import PlanarArm, PointMass
 from impedlib.simulation import Trajectory, simulate
+from impedlib.simulation._loop import ClosedLoop
 
 
 def msd_solution(t, m, b, k, x0, v0):
@@ -387,3 +388,17 @@ def test_recorded_signals_equal_single_evaluations():
 def test_max_events_is_checked():
     with pytest.raises(ParameterError, match="max_events"):
         simulate(PointMass(1.0), lambda t, x, v, f: -x, [0.1], [0.0], 1.0, max_events=0)
+
+
+def test_free_space_right_hand_side_is_the_general_one():
+    # the integrator calls a branch-free form of the right-hand side in free space; it must agree
+    arm = PlanarArm.uniform_rods(3)
+    loop = ClosedLoop(arm, PDGravity(arm, 20.0, 4.0, [0.3, -0.2, 0.5]), None)
+    assert loop.rhs != loop.derivative
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        y = rng.normal(size=6)
+        np.testing.assert_allclose(loop.rhs(0.1, y), loop.derivative(0.1, y), rtol=1e-13, atol=1e-13)
+    with pytest.raises(SimulationDivergedError, match="non-finite"):
+        simulate(arm, lambda t, q, qd, f: np.full(3, np.inf) if t > 0.1 else np.zeros(3), [0.1, 0.2, 0.3],
+                 [0.0, 0.0, 0.0], 1.0)

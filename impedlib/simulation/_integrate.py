@@ -141,7 +141,7 @@ def integrate(loop: ClosedLoop, y0: np.ndarray, grid: np.ndarray, t0: float, t_f
     while t_start < t_final:
         solver, switch, steps = None, None, 0
         try:
-            solver = solver_class(loop.derivative, t_start, y_start, t_final, rtol=rtol, atol=atol,
+            solver = solver_class(loop.rhs, t_start, y_start, t_final, rtol=rtol, atol=atol,
                                   max_step=max_step)
             switch, t_start, y_start, steps = _segment(solver, loop, samples, switches, contacts,
                                                            divergence_limit)

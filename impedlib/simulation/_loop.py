@@ -189,6 +189,8 @@ class ClosedLoop:
         self._env_force = self.env.raw_force
         self._free, self._plain = self.env.free, self.size == 2 * n
         self._last: tuple = (None, None, None)
+        #: the right-hand side the integrator calls: :meth:`derivative`, or its free-space form
+        self.rhs = self._free_space_derivative if self._free and self._plain else self.derivative
         self._zero_force = np.zeros(self.task_dim)
         self._force_shape, self._tau_shape = (self.task_dim,), (n,)
 
@@ -232,6 +234,21 @@ class ClosedLoop:
             raise LoopError(t, exc) from exc
         self._last = (t, y, f)                   # an explicit RK step ends with an evaluation at its end
         if not math.isfinite(sum(dy.tolist())):   # one sum: a NaN or inf anywhere makes it non-finite
+            raise Diverged(t, "the state derivative became non-finite")
+        return dy
+
+    def _free_space_derivative(self, t: float, y: np.ndarray) -> np.ndarray:
+        """:meth:`derivative` with no environment and no controller state: the same steps, fewer branches."""
+        n = self.n
+        q, qd = y[:n], y[n:]
+        try:
+            tau = self._tau(t, q, qd, self._zero_force)
+            if not (type(tau) is np.ndarray and tau.shape == self._tau_shape):
+                tau = self._checked_tau(tau)
+            dy = np.concatenate((qd, self._fd(q, qd, tau, None)))
+        except Exception as exc:
+            raise LoopError(t, exc) from exc
+        if not math.isfinite(sum(dy.tolist())):
             raise Diverged(t, "the state derivative became non-finite")
         return dy
 
