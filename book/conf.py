@@ -75,6 +75,10 @@ nb_mime_priority_overrides = [
 ]
 
 # -- API reference ---------------------------------------------------------------------------------
+# A name a package re-exports (impedlib.grading.SpecError is impedlib.grading.compare.SpecError) is
+# documented on both pages, so Sphinx finds two targets for it; either is right, and it links one.
+# Only that ambiguity is silenced: a missing target is still reported (with -n) and a failing lesson fails.
+suppress_warnings = ["ref.python"]
 autodoc_default_options = {"members": True, "show-inheritance": True}
 autodoc_member_order = "bysource"
 autodoc_typehints = "signature"
