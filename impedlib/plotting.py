@@ -174,6 +174,7 @@ def plot_lyapunov(t, V, ax=None, *, label: str = "V", units: str = "J", mark_inc
     Returns
     -------
     matplotlib.axes.Axes
+        With the curve of V against t (s), plus one line of red crosses when V increases.
 
     Examples
     --------
@@ -224,6 +225,7 @@ def plot_force_penetration(penetration, force, ax=None, *, stiffness: float | No
     Returns
     -------
     matplotlib.axes.Axes
+        With the force (N) against the penetration (m), plus the static law when ``stiffness`` is given.
 
     Examples
     --------

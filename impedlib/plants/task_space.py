@@ -356,6 +356,7 @@ def task_bias(Lambda, J, M_inv, b, jdot_v) -> np.ndarray:
     Returns
     -------
     numpy.ndarray, shape (..., m)
+        The bias force (N): the task dynamics' Coriolis/centrifugal force when ``b = C qd``, ``jdot_v = Jdot qd``.
 
     See Also
     --------
