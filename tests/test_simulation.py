@@ -390,8 +390,8 @@ def test_max_events_is_checked():
         simulate(PointMass(1.0), lambda t, x, v, f: -x, [0.1], [0.0], 1.0, max_events=0)
 
 
-def test_free_space_right_hand_side_is_the_general_one():
-    # the integrator calls a branch-free form of the right-hand side in free space; it must agree
+def test_short_right_hand_sides_are_the_general_one():
+    # without extra states the integrator calls branch-free forms of the right-hand side; they must agree
     arm = PlanarArm.uniform_rods(3)
     loop = ClosedLoop(arm, PDGravity(arm, 20.0, 4.0, [0.3, -0.2, 0.5]), None)
     assert loop.rhs != loop.derivative
@@ -402,3 +402,9 @@ def test_free_space_right_hand_side_is_the_general_one():
     with pytest.raises(SimulationDivergedError, match="non-finite"):
         simulate(arm, lambda t, q, qd, f: np.full(3, np.inf) if t > 0.1 else np.zeros(3), [0.1, 0.2, 0.3],
                  [0.0, 0.0, 0.0], 1.0)
+    # the same with an environment (no states): the contact case's form
+    wall = Wall(point=0.0, normal=-1.0, stiffness=1e4, damping=10.0)
+    loop = ClosedLoop(PointMass(1.0), PointMassImpedance(1.0, 100.0, 20.0, reference=0.02), wall)
+    assert loop.rhs != loop.derivative
+    for y in ([0.01, 0.3], [0.01, -0.3], [-0.01, 0.5]):
+        np.testing.assert_array_equal(loop.rhs(0.0, np.array(y)), loop.derivative(0.0, np.array(y)))

@@ -189,8 +189,10 @@ class ClosedLoop:
         self._env_force = self.env.raw_force
         self._free, self._plain = self.env.free, self.size == 2 * n
         self._last: tuple = (None, None, None)
-        #: the right-hand side the integrator calls: :meth:`derivative`, or its free-space form
-        self.rhs = self._free_space_derivative if self._free and self._plain else self.derivative
+        #: the right-hand side the integrator calls: :meth:`derivative`, or its form for no extra states
+        self.rhs = self.derivative
+        if self._plain:
+            self.rhs = self._free_space_derivative if self._free else self._stateless_derivative
         self._zero_force = np.zeros(self.task_dim)
         self._force_shape, self._tau_shape = (self.task_dim,), (n,)
 
@@ -248,6 +250,25 @@ class ClosedLoop:
             dy = np.concatenate((qd, self._fd(q, qd, tau, None)))
         except Exception as exc:
             raise LoopError(t, exc) from exc
+        if not math.isfinite(sum(dy.tolist())):
+            raise Diverged(t, "the state derivative became non-finite")
+        return dy
+
+    def _stateless_derivative(self, t: float, y: np.ndarray) -> np.ndarray:
+        """:meth:`derivative` when neither the environment nor the controller has a state of its own."""
+        n = self.n
+        q, qd = y[:n], y[n:]
+        try:
+            f = self._env_force(t, self._ee(q), self._eev(q, qd), _NO_STATE)
+            if not (type(f) is np.ndarray and f.shape == self._force_shape):
+                f = self.env.checked(f)
+            tau = self._tau(t, q, qd, f)
+            if not (type(tau) is np.ndarray and tau.shape == self._tau_shape):
+                tau = self._checked_tau(tau)
+            dy = np.concatenate((qd, self._fd(q, qd, tau, f)))
+        except Exception as exc:
+            raise LoopError(t, exc) from exc
+        self._last = (t, y, f)
         if not math.isfinite(sum(dy.tolist())):
             raise Diverged(t, "the state derivative became non-finite")
         return dy
