@@ -297,6 +297,8 @@ def judge(exercise_id: str | Exercise, collected: Any, *, cases: Sequence[Case] 
     Returns
     -------
     Result
+        The score (all or nothing), the status, the feedback the student reads and one
+        :class:`CaseOutcome` per case.
 
     See Also
     --------

@@ -333,7 +333,26 @@ class Exercise:
 
     def build_cases(self) -> list[Case]:
         """The fixed cases (those ``check`` uses), rebuilt from the spec (a ``cases`` function gets
-        ``default_rng(seed)``)."""
+        ``default_rng(seed)``).
+
+        Returns
+        -------
+        list of Case
+            The cases, in order; one implicit case named after ``answer_name`` for a value exercise
+            without cases.
+
+        Raises
+        ------
+        SpecError
+            A ``cases`` function returned something other than a list of Case.
+
+        Examples
+        --------
+        >>> ex = Exercise(id="99.2", title="pi", points=1, answer_name="pi_value", kind="value",
+        ...               reference=lambda: 3.141592653589793)
+        >>> [c.name for c in ex.build_cases()]
+        ['pi_value']
+        """
         if callable(self.cases):
             cases = self.cases(np.random.default_rng(self.seed))
             cases = list(cases) if isinstance(cases, (list, tuple)) else cases
@@ -453,7 +472,13 @@ class CaseOutcome:
     stage: str | None = None
 
     def to_dict(self) -> dict:
-        """JSON-able dict (``mistake`` and ``stage`` only when set)."""
+        """JSON-able dict (``mistake`` and ``stage`` only when set).
+
+        Returns
+        -------
+        dict
+            ``name``, ``status``, ``message`` and, when set, ``mistake`` and ``stage``.
+        """
         out = {"name": self.name, "status": self.status, "message": self.message}
         if self.mistake is not None:
             out["mistake"] = self.mistake
@@ -515,6 +540,11 @@ class Result:
 
     def to_dict(self) -> dict:
         """JSON-able dict of every field.
+
+        Returns
+        -------
+        dict
+            One entry per field, the cases as a list of dicts (see :meth:`CaseOutcome.to_dict`).
 
         Examples
         --------
