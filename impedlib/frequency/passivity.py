@@ -64,6 +64,13 @@ class PositiveRealResult:
         Poles of Z that a zero cancelled exactly (complex, 1/s), empty when none. A cancelled pole in the
         closed right half-plane is a hidden mode the port's transfer function does not show: Z is then not
         declared positive real.
+
+    Examples
+    --------
+    >>> from impedlib.frequency import impedance
+    >>> res = is_positive_real(impedance(1.0, 0.5, 4.0))      # Re Z(j omega) = b = 0.5 N s/m
+    >>> bool(res), float(res.min_real_part)
+    (True, 0.5)
     """
 
     positive_real: bool
@@ -275,6 +282,13 @@ class CoupledStabilityResult:
         Poles of Z_robot or of the environment that a zero of the same impedance cancelled exactly
         (complex, 1/s). They are modes of the coupled system too (hidden from the port), so a cancelled
         pole with real part >= -margin makes the verdict "not stable".
+
+    Examples
+    --------
+    >>> from impedlib.frequency import impedance
+    >>> res = coupled_stability(impedance(1.0, 2.0, 10.0), (0.0, 5.0, 1000.0))   # robot on a stiff spring
+    >>> bool(res), round(res.max_real, 9), len(res.poles)
+    (True, -3.5, 2)
     """
 
     stable: bool

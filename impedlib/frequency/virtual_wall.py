@@ -173,6 +173,12 @@ class VirtualWallSimulation:
         Largest |eigenvalue| of the sampled closed loop (one step); < 1 means it decays.
     stable : bool
         ``spectral_radius < 1``.
+
+    Examples
+    --------
+    >>> sim = simulate_virtual_wall(1.0, 2.0, K=2000.0, B=0.0, T=1e-3, x0=1e-3, n_steps=100)
+    >>> sim.t.shape, sim.force.shape, bool(sim), bool(sim.spectral_radius < 1)
+    ((101,), (100,), True, True)
     """
 
     t: np.ndarray
