@@ -48,7 +48,8 @@ class Trajectory:
     t : ndarray
         Shape (N,). Sample times (s).
     q, qd, qdd : ndarray
-        Shape (N, n). Generalized positions (rad for an arm, m for a point mass), velocities and accelerations.
+        Shape (N, n). Generalized positions (rad for an arm, m for a point mass), velocities (rad/s, m/s)
+        and accelerations (rad/s^2, m/s^2).
     tau : ndarray
         Shape (N, n). Control torques (N m) or forces (N) applied by the controller.
     f_int : ndarray
@@ -77,6 +78,17 @@ class Trajectory:
     See Also
     --------
     simulate : runs the closed loop and returns its Trajectory.
+
+    Examples
+    --------
+    A 1-kg point mass pushed off at 1 m/s under a spring-damper controller, in free space:
+
+    >>> from impedlib.plants import PointMass
+    >>> traj = simulate(PointMass(1.0), lambda t, x, v, f: -100.0 * x - 20.0 * v, [0.0], [1.0], 1.0, dt=0.1)
+    >>> len(traj), traj.q.shape, traj.f_int.shape, traj.contacts
+    (11, (11, 1), (11, 1), [])
+    >>> float(traj.energy[0]), bool(traj.energy[-1] < 1e-3)          # 1/2 m v^2 = 0.5 J, dissipated
+    (0.5, True)
     """
 
     t: np.ndarray
