@@ -489,6 +489,14 @@ class LyapunovCheck:
         The tolerance used, ``tol + rtol * max|V|``.
     t, values : numpy.ndarray
         The samples checked.
+
+    Examples
+    --------
+    >>> res = lyapunov_check([3.0, 2.0, 2.5], t=[0.0, 1.0, 2.0])
+    >>> bool(res), res.time_from, res.time
+    (False, 1.0, 2.0)
+    >>> print(res)
+    V is NOT non-increasing within 3.01e-06: largest increase 0.5 (from t = 1 s to t = 2 s)
     """
 
     nonincreasing: bool

@@ -54,6 +54,17 @@ class Environment:
         (N, n_states) and ``t`` a scalar or of shape (N,), returning (N, task_dim), row by row the same as
         N single calls. :func:`~impedlib.simulation.simulate` then records the force over all samples in
         one call. False here: a subclass that takes batches says so.
+
+    Examples
+    --------
+    A stateless environment needs only :meth:`force`; calling it evaluates the force at the initial state:
+
+    >>> class Gust(Environment):
+    ...     task_dim = 1
+    ...     def force(self, t, x, xd, z=None):
+    ...         return np.array([2.0 * t])        # N, growing with time
+    >>> Gust()(0.5, [0.0], [0.0]), Gust().initial_state().shape, Gust().events()
+    (array([1.]), (0,), [])
     """
 
     task_dim: int | None = None

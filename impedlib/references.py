@@ -48,6 +48,12 @@ class Reference:
     ----------
     dim : int
         Number of components of the position.
+
+    Examples
+    --------
+    >>> ref = Setpoint(0.3)
+    >>> isinstance(ref, Reference), ref.dim, ref(1.0)
+    (True, 1, (array([0.3]), array([0.]), array([0.])))
     """
 
     dim: int
