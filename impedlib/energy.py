@@ -248,13 +248,10 @@ def interaction_power(model, q, qd, f_int):
 def pd_gravity_lyapunov_rate(model, q, qd, Kd, f_int=None):
     r"""The predicted :math:`\dot V_{CL} = -\dot q^T(K_d + B)\dot q + \dot q^T\tau_{int}` (W).
 
-    ``model`` is the plant (its friction B and Jacobian); ``f_int`` the force of the environment on the
-    robot (shape (..., task_dim); None for free space).
-
     Parameters
     ----------
     model : PlanarArm or PointMass
-        The plant.
+        The plant: its joint friction B and its Jacobian (for :math:`\tau_{int} = J^T f_{int}`).
     q, qd : array_like, shape (..., n)
         Joint angles (rad) and rates (rad/s).
     Kd : float, array_like (n,) or (n, n)
