@@ -27,7 +27,8 @@ class PD(Controller):
     Parameters
     ----------
     Kp, Kd : float, array_like (n,) or (n, n)
-        Stiffness (N m/rad or N/m) and damping gains, symmetric positive semidefinite.
+        Stiffness (N m/rad; N/m for a point mass) and damping (N m s/rad; N s/m) gains, symmetric positive
+        semidefinite; a scalar k means k I, a vector a diagonal matrix.
     target : array_like, Reference or callable
         The target (setpoint or reference ``t -> (q_d, qd_d, qdd_d)``).
     wrap : bool, optional
@@ -86,9 +87,11 @@ class PDGravity(Controller):
     model : PlanarArm or PointMass
         The controller's model (for g(q); a point mass has none).
     Kp, Kd : float, array_like (n,) or (n, n)
-        Gains, symmetric positive semidefinite.
+        Stiffness (N m/rad; N/m for a point mass) and damping (N m s/rad; N s/m) gains, symmetric positive
+        semidefinite; a scalar k means k I, a vector a diagonal matrix.
     target : array_like, Reference or callable
-        Joint-space target.
+        Joint-space target q_d (rad; m for a point mass), a setpoint or a reference
+        ``t -> (q_d, qd_d, qdd_d)``.
 
     See Also
     --------
@@ -172,7 +175,7 @@ class ComputedTorque(Controller):
     Kp, Kd : float, array_like (n,) or (n, n)
         Gains of the linear error dynamics (1/s^2 and 1/s), symmetric positive semidefinite.
     reference : array_like, Reference or callable
-        Joint-space reference.
+        Joint-space reference q_d(t) (rad; m for a point mass), whose acceleration is fed forward.
 
     See Also
     --------
