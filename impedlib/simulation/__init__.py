@@ -189,11 +189,13 @@ def simulate(plant, controller, q0, qd0, t_final: float, environment=None, *, dt
     Notes
     -----
     With an environment that switches its force law (one with ``events()``), each accepted step is
-    tested for a sign change of the switching functions at its end and at three interior points of its
-    interpolant, so a contact made and broken within one step is still found; the root is located on
-    the interpolant and the integrator restarts there. The samples are read off the steps' interpolants
-    afterwards, so a dense grid costs little and never shortens a step. Explicit methods (RK45, DOP853)
-    suit one-sided contacts best.
+    tested for a sign change of the switching functions at its middle and its end, and a parabola
+    through the step's start, middle and end tells whether a function crossed zero and back in between
+    (then its extremum is searched on the interpolant), so a contact made and broken within one step is
+    still found. The root is located on the step's interpolant and the integrator restarts just past it,
+    in the new force law. The samples are read off the steps' interpolants as the steps are accepted, so
+    a dense grid costs little and never shortens a step. Explicit methods (RK45, DOP853) suit one-sided
+    contacts best.
 
     Examples
     --------
