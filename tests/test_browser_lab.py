@@ -185,7 +185,8 @@ _CELLS_JS = r"""() => Array.from(document.querySelectorAll('.jp-Notebook .jp-Cel
   const prompt = code ? (cell.querySelector('.jp-InputPrompt') || {}).textContent || '' : '';
   const errors = code ? Array.from(cell.querySelectorAll(
       '.jp-OutputArea-output[data-mime-type="application/vnd.jupyter.stderr"]'))
-    .map(o => o.textContent).filter(t => /Traceback \(most recent call last\)|^\w*(Error|Exception)\b|^\d\d\.\d+ (unanswered|failed)\b/m.test(t))
+    .map(o => o.textContent)
+  .filter(t => /Traceback \(most recent call last\)|^\w*(Error|Exception)\b|^\d\d\.\d+ (unanswered|failed)\b/m.test(t))
     .map(t => t.trim().split('\n').filter(l => /(Error|Exception)\b/.test(l)).pop() || t.slice(0, 200)) : [];
   return {code, prompt: prompt.trim(), errors};
 })"""
