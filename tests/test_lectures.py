@@ -17,7 +17,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from impedlib import course
+from impedlib.course import build as course
 from impedlib.course.layout import course_root
 
 ROOT = course_root()
