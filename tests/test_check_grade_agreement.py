@@ -236,6 +236,14 @@ def submissions() -> dict[str, tuple[object, dict, str]]:
         "    return get_exercise('97.1').reference(k, x)\n", GOOD_2), {"97.1": "error"}, "passed")
     out["reference_via_frame_walking"] = (lecture(FRAME_WALK, GOOD_2), {"97.1": "error"}, "passed")
     out["library_shortcut"] = (lecture(GOOD_1, SHORTCUT), {"97.2": "failed"}, "warned")
+    # the same answer typed in a new cell below the stub, and through a helper in another cell
+    out["library_shortcut_in_new_cell"] = (_insert(lecture(GOOD_1, STUB_2), "ex-2", _cell(SHORTCUT, "mine-sc")),
+                                           {"97.2": "failed"}, "warned")
+    nb = _insert(lecture(GOOD_1, "def pd_gravity_torque(arm, q, qd, q_d, Kp, Kd):\n"
+                                 "    return _mine(arm, q, qd, q_d, Kp, Kd)\n"), "setup", _cell(
+        "from impedlib import PDGravity as _P\n\ndef _mine(arm, q, qd, q_d, Kp, Kd):\n"
+        "    return _P(arm, Kp, Kd, q_d)(0.0, q, qd)\n", "mine-helper"))
+    out["library_shortcut_via_helper"] = (nb, {"97.2": "failed"}, "warned")
 
     # 3. an input modified in place: warned about, outputs judged
     out["modifies_its_input"] = (lecture(MUTATES, GOOD_2), {"97.1": "passed"}, "warned")
@@ -419,8 +427,9 @@ def test_reference_is_out_of_reach_of_the_kernel(graded):
     assert "no reference in reach" in fb["feedback"]
 
 
-def test_shortcut_gets_zero_with_the_reason(graded):
-    e = next(e for e in graded["reports"]["library_shortcut"]["exercises"] if e["id"] == "97.2")
+@pytest.mark.parametrize("name", ["library_shortcut", "library_shortcut_in_new_cell", "library_shortcut_via_helper"])
+def test_shortcut_gets_zero_with_the_reason(graded, name):
+    e = next(e for e in graded["reports"][name]["exercises"] if e["id"] == "97.2")
     assert e["score"] == 0.0 and e["mistake"] == "shortcut" and "PDGravity" in e["feedback"]
 
 

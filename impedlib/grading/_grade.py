@@ -54,7 +54,7 @@ from ._plan import (
 )
 from .engine import judge
 from .registry import GRADING_KERNEL_ENV, get_exercise
-from .shortcuts import shortcut_feedback, shortcuts_in_source
+from .shortcuts import shortcut_feedback, shortcuts_in_source, shortcuts_reachable
 
 __all__ = ["GradeConfig", "grade_submission", "exercise_entry"]
 
@@ -198,9 +198,20 @@ def _grade(path: Path, data: bytes, config: GradeConfig, report: dict) -> None:
 
 
 def _refuse_shortcuts(plan: Plan, specs: dict, entries: dict) -> None:
-    """0 points for an exercise whose cells use one of its library shortcuts (judged from the source)."""
+    """0 points for an exercise whose answer uses one of its library shortcuts (judged from the source).
+
+    Two readings, both with ``ast`` in this process: any shortcut named in the exercise's own cells, and
+    any shortcut the answer's name reaches through the cells that ran before the grader collected it (an
+    answer typed in a new cell, a helper in another cell).
+    """
     for ex, spec in specs.items():
-        used = shortcuts_in_source(plan.exercise_cells.get(ex, ""), spec.shortcuts) if spec.shortcuts else []
+        if not spec.shortcuts:
+            continue
+        used = shortcuts_in_source(plan.exercise_cells.get(ex, ""), spec.shortcuts)
+        collected_at = next((k for k, s in enumerate(plan.steps) if s.kind == "grader" and s.exercise == ex), None)
+        if collected_at is not None:
+            before = [s.source for s in plan.steps[:collected_at] if s.kind != "grader" and s.source]
+            used += [u for u in shortcuts_reachable(before, spec.answer_name, spec.shortcuts) if u not in used]
         if not used:
             continue
         entry = entries[ex]

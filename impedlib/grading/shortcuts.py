@@ -9,6 +9,8 @@ Two detectors share one matching rule, a name equal to a shortcut's last compone
   functions and objects its globals name). ``check`` uses it in the student's kernel and warns.
 - :func:`shortcuts_in_source` reads source code with :mod:`ast` without running it. The grade uses it on
   the exercise cell, in the trusted process, and gives 0 points when it finds one.
+- :func:`shortcuts_reachable` follows the answer's name through every cell that ran before the grade
+  collected it (the answer typed in a new cell, a helper of the student's), also with :mod:`ast` only.
 
 Examples
 --------
@@ -28,7 +30,7 @@ import types
 from collections.abc import Iterable
 from typing import Any
 
-__all__ = ["shortcuts_in_answer", "shortcuts_in_source", "shortcut_feedback"]
+__all__ = ["shortcuts_in_answer", "shortcuts_in_source", "shortcuts_reachable", "shortcut_feedback"]
 
 _MAX_DEPTH = 6
 
@@ -189,6 +191,95 @@ def shortcuts_in_source(source: str, shortcuts: Iterable[str]) -> list[str]:
                 continue
             if name in wanted:
                 found.add(wanted[name])
+    return [s for s in shortcuts if s in found]
+
+
+def _parse(source: str) -> ast.Module | None:
+    lines = [("" if line.lstrip().startswith(("%", "!")) else line) for line in source.splitlines()]
+    try:
+        return ast.parse("\n".join(lines))
+    except (SyntaxError, ValueError):
+        return None
+
+
+def _definitions(sources: Iterable[str]) -> tuple[dict[str, list[ast.AST]], dict[str, str]]:
+    """Top-level bindings of the cells, in order: name -> the nodes that bound it; alias -> imported name."""
+    defs: dict[str, list[ast.AST]] = {}
+    aliases: dict[str, str] = {}
+    for source in sources:
+        tree = _parse(source)
+        if tree is None:
+            continue
+        for node in tree.body:
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                defs.setdefault(node.name, []).append(node)
+            elif isinstance(node, (ast.Assign, ast.AnnAssign, ast.AugAssign)):
+                targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+                for target in targets:
+                    for name in ast.walk(target):
+                        if isinstance(name, ast.Name):
+                            defs.setdefault(name.id, []).append(node.value if node.value is not None else node)
+            elif isinstance(node, (ast.Import, ast.ImportFrom)):
+                for alias in node.names:
+                    if alias.asname:
+                        aliases[alias.asname] = _last(alias.name)
+    return defs, aliases
+
+
+def shortcuts_reachable(sources: Iterable[str], answer_name: str, shortcuts: Iterable[str]) -> list[str]:
+    """The shortcuts the answer reaches through the cells that ran before it was collected (``ast`` only).
+
+    Starts at every top-level binding of ``answer_name`` and follows each name it uses to that name's own
+    top-level bindings (functions, classes, assignments) in ``sources``; a name bound by
+    ``import ... as alias`` stands for what it imports. A shortcut that is merely imported, or used by
+    a cell the answer does not reach (an exploration cell), does not count.
+
+    Parameters
+    ----------
+    sources : iterable of str
+        The code cells that ran before the grade collected the answer, in order.
+    answer_name : str
+        The name the exercise's answer is bound to (``Exercise.answer_name``).
+    shortcuts : iterable of str
+        ``Exercise.shortcuts``.
+
+    Returns
+    -------
+    list of str
+        The shortcuts reached, in the order of ``shortcuts``.
+
+    Examples
+    --------
+    >>> cells = ["from impedlib import PDGravity as P", "def helper(q):\\n    return P(1, 2)(0, q)",
+    ...          "def pd_gravity_torque(q):\\n    return helper(q)", "PDGravity  # exploring"]
+    >>> shortcuts_reachable(cells, "pd_gravity_torque", ["PDGravity"])
+    ['PDGravity']
+    >>> shortcuts_reachable(cells[:1] + cells[3:], "pd_gravity_torque", ["PDGravity"])
+    []
+    """
+    shortcuts = tuple(shortcuts)
+    if not shortcuts:
+        return []
+    wanted = {_last(s): s for s in shortcuts}
+    defs, aliases = _definitions(sources)
+    found: set[str] = set()
+    seen: set[str] = set()
+    todo = [answer_name]
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        for node in defs.get(name, []):
+            for sub in ast.walk(node):
+                used = sub.id if isinstance(sub, ast.Name) else sub.attr if isinstance(sub, ast.Attribute) else None
+                if used is None:
+                    continue
+                used = aliases.get(used, used)
+                if used in wanted:
+                    found.add(wanted[used])
+                elif used in defs and used not in seen:
+                    todo.append(used)
     return [s for s in shortcuts if s in found]
 
 
