@@ -17,9 +17,11 @@ import hashlib
 import json
 import os
 import runpy
+import shutil
 import site
 import subprocess
 import sys
+import tempfile
 import time
 import tracemalloc
 from pathlib import Path
@@ -627,3 +629,21 @@ def test_harden_makes_a_tree_root_owned_and_read_only_to_others(tmp_path):
     for p, mode in ((tmp_path / "site", 0o755), (pkg, 0o755), (mod, 0o644)):
         st = os.stat(p)
         assert (st.st_uid, st.st_gid, st.st_mode & 0o777) == (0, 0, mode), p
+
+
+@pytest.mark.skipif(not sandbox.namespaces_work(), reason="bubblewrap cannot build a sandbox on this machine")
+def test_a_grader_running_from_a_venv_under_tmp_can_start_its_kernels():
+    """The private /tmp of the sandbox hid an interpreter that lives under /tmp (a CI venv): it failed with
+    ``bwrap: execvp .../bin/python: No such file or directory``. Its folders are bound back, read-only."""
+    base = tempfile.mkdtemp(prefix="impedlib-venv-", dir="/tmp")
+    try:
+        subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip",
+                        f"{base}/venv"], check=True, timeout=120)
+        probe = ("from impedlib.grading import sandbox; import sys; "
+                 "ok = sandbox.namespaces_work(); print(ok, sandbox._PROBE_ERRORS.get('bwrap', '')); "
+                 "sys.exit(0 if ok else 1)")
+        proc = subprocess.run([f"{base}/venv/bin/python", "-c", probe], capture_output=True, text=True,
+                              timeout=120)
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+    finally:
+        shutil.rmtree(base, ignore_errors=True)

@@ -500,6 +500,15 @@ def _bwrap_prefix(policy: Policy, rw: list[str], extra_roots: list[str]) -> list
                 while parent != block and block in parent.parents:
                     argv += ["--chmod", "0755", str(parent)]     # bwrap made the mount points 0700
                     parent = parent.parent
+    # an interpreter or venv under /tmp (hidden by the private /tmp): bound back read-only
+    in_tmp = [r for r in needed if r.startswith("/tmp/")]
+    for r in in_tmp:
+        if not any(r != o and r.startswith(o + "/") for o in in_tmp):
+            argv += ["--ro-bind", r, r]
+            parent = Path(r).parent
+            while parent != Path("/tmp") and Path("/tmp") in parent.parents:
+                argv += ["--chmod", "0755", str(parent)]  # the private /tmp's mount points are 0700
+                parent = parent.parent
     for h in policy.hidden:
         h = os.path.realpath(h)
         if not os.path.lexists(h) or h in ("/", "/tmp") or h.startswith("/tmp/"):
