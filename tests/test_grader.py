@@ -214,8 +214,10 @@ def test_cli_batch_reports_and_exit_status(course, tmp_path):
     (subs / "dee.ipynb").write_bytes(fc._bytes(stripped))
     out = tmp_path / "out"
     proc = _cli("grade", subs, "--lectures", course / "lectures", "--jobs", "2", "--json", out / "json",
-                "--csv", out / "class.csv", "--timeout", "20")
+                "--csv", out / "class.csv", "--html", out / "class.html", "--timeout", "20")
     assert proc.returncode == 1, proc.stderr           # some submissions could not be graded
+    html = (out / "class.html").read_text()
+    assert "<html" in html.lower() and "98.1" in html and "data:image/png;base64," in html
     assert "[4/4]" in proc.stderr                       # progress on stderr
     assert "4 submissions: 2 graded, 2 not graded" in proc.stdout
     ann = json.loads((out / "json" / "ann.json").read_text())

@@ -3,14 +3,16 @@
 ::
 
     impedlib grade SUBMISSION.ipynb [MORE.ipynb | FOLDER ...] [--lesson NN] [--jobs N]
-                   [--timeout S] [--json PATH] [--csv FILE] [--gradescope FILE]
+                   [--timeout S] [--json PATH] [--csv FILE] [--html FILE] [--gradescope FILE]
 
 What it guarantees (see ``docs/grading.md`` for the instructor's guide and the list of attacks tried):
 
 - the submission file is only read: each one runs from a copy, in a fresh kernel whose working
   directory is a temporary folder, so nothing lands beside it;
-- every cell except the exercise cells is restored from the pristine lecture (``--lectures``), matched by
-  cell id; check cells are replaced by grader cells;
+- the notebook runs as the student left it, top to bottom, with a grader cell after each exercise's
+  collection point (its check cell, or its exercise cell when the check cell was deleted); the grader
+  cell receives only case inputs, fixed and freshly drawn for this run (the seed is in the report);
+  exercises and points come from the pristine lecture (``--lectures``) and the specs;
 - the verdict is computed here, by :func:`impedlib.grading.judge`, from the outputs the kernel returns:
   nothing the notebook prints or patches can raise a score;
 - per-exercise and per-notebook time limits, a memory limit on the kernel, restarts after a crash;
@@ -47,7 +49,7 @@ from ..errors import ImpedlibError, ParameterError
 from . import _plan, sandbox
 from ._grade import GradeConfig, _base_report, grade_submission
 from ._kernel import warm_up as kernel_warm_up
-from ._reports import gradescope_results, summary_table, write_csv, write_feedback, write_json
+from ._reports import gradescope_results, summary_table, write_class_report, write_csv, write_feedback, write_json
 
 __all__ = ["grade", "find_submissions", "read_submission", "SubmissionRefusedError", "default_lectures",
            "add_arguments", "run", "GradeConfig", "MAX_SUBMISSION_BYTES", "WARM_UP"]
@@ -66,6 +68,8 @@ WARM_UP = (
     "queue", "json", "uuid",
     "hmac", "secrets", "signal", "subprocess", "importlib.metadata", "entrypoints", "platformdirs",
     "impedlib.grading", "impedlib.grading._reports", "numpy", "numpy.linalg", "numpy.random",
+    # the class view (--html) draws its histograms with these after grading: imported before any kernel too
+    "matplotlib", "matplotlib.figure", "matplotlib.backends.backend_agg",
 )
 
 
@@ -540,6 +544,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="JSON reports: a file for one submission; for several, a folder "
                              "(one <name>.json each)")
     parser.add_argument("--csv", metavar="FILE", default=None, help="class CSV (one row per submission)")
+    parser.add_argument("--html", metavar="FILE", default=None,
+                        help="class view: pass rate and most common mistakes per exercise, score histograms "
+                             "(one offline HTML page; `impedlib report DIR --html FILE` renders it later)")
     parser.add_argument("--gradescope", metavar="FILE", default=None,
                         help="Gradescope results.json (the best-scoring notebook counts if there are several)")
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress bar and no summary table")
@@ -642,7 +649,7 @@ def run(args) -> int:
         print("impedlib grade: no notebooks to grade", file=sys.stderr)
         return 2
     mode = "none" if args.no_sandbox else args.sandbox
-    targets = [t for t in (args.json, args.csv, args.gradescope) if t]
+    targets = [t for t in (args.json, args.csv, args.html, args.gradescope) if t]
     limit_own_memory(args.grader_memory_limit)
     try:
         t0 = time.monotonic()
@@ -669,6 +676,8 @@ def run(args) -> int:
             write_feedback(rep, target)        # the student's Markdown feedback beside it (NAME.md)
     if args.csv:
         _atomic_write(Path(args.csv), lambda tmp: write_csv(reports, tmp))
+    if args.html:
+        write_class_report(reports, args.html)      # atomic (temp file + os.replace)
     if args.gradescope:
         picked = _gradescope_pick(reports, args.lesson)
         results = gradescope_results(picked)
