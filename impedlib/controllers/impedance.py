@@ -79,6 +79,8 @@ class PointMassImpedance(Controller):
 
     def __call__(self, t, q, qd, f_int=None):
         q, qd = _states(q, qd, self.n, batch=True)
+        if q.ndim == 1:
+            return self._output_unchecked(t, q, qd, None if self.inertia is None else _force(f_int, self.n))
         batch = q.shape[:-1]
         xi_d, v_d, a_d = self.reference(_time(t, batch))
         e = q - xi_d
@@ -92,6 +94,29 @@ class PointMassImpedance(Controller):
         batch=True, what="The control force on the mass (see the class for the two laws).",
         coords="Position (m) and velocity (m/s) of the mass.",
         fuse=" Used only with inertia shaping (``inertia`` given).", out="f (N).")
+
+    def _output_unchecked(self, t, q, qd, f):
+        """The law at one state, without checks: the simulator's entry (``simulate`` checks once).
+
+        ``q, qd`` are float arrays of shape (d,), ``f`` one of shape (d,) (it may be None without inertia
+        shaping). A 1-D mass with a setpoint is computed in plain floats, in the same order of operations
+        as the array form (the same numbers); anything else takes the array form.
+        """
+        ref = self.reference
+        if self.n == 1 and type(ref) is Setpoint:
+            e = q.item() - ref.value.item()
+            ed = qd.item() - 0.0
+            k, b, m = self.K.item(), self.D.item(), self.mass
+            if self.inertia is None:
+                return np.array([m * 0.0 - b * ed - k * e])
+            fv = f.item()
+            return np.array([m * (0.0 + self._Md_inv.item() * (fv - b * ed - k * e)) - fv])
+        xi_d, v_d, a_d = ref(t)
+        e = q - xi_d
+        ed = qd - v_d
+        if self.inertia is None:
+            return self.mass * a_d - self.D @ ed - self.K @ e
+        return self.mass * (a_d + self._Md_inv @ (f - self.D @ ed - self.K @ e)) - f
 
 
 class JointImpedance(Controller):
@@ -144,6 +169,11 @@ class JointImpedance(Controller):
         q, qd = _states(q, qd, self.n, batch=True)
         if q.ndim == 2:
             return self._batch(t, q, qd, f_int)
+        return self._output_unchecked(t, q, qd, None if f_int is None else _force(f_int, self.task_dim))
+
+    def _output_unchecked(self, t, q, qd, f):
+        """The law at one state, without checks (``q, qd`` float arrays (n,), ``f`` (task_dim,) or None):
+        the simulator's entry (``simulate`` checks once)."""
         q_d, qd_d, qdd_d = self.reference(t)
         e = self._wrap(q - q_d)
         ed = qd - qd_d
@@ -151,7 +181,7 @@ class JointImpedance(Controller):
         if self.inertia is None:
             return (ops.M(q) @ qdd_d + ops.C_times(q, qd, qd_d) + ops.B(qd) + ops.g(q)
                     - self.D @ ed - self.K @ e)
-        tau_int = np.zeros(self.n) if f_int is None else ops.J(q).T @ _force(f_int, self.task_dim)
+        tau_int = np.zeros(self.n) if f is None else ops.J(q).T @ f
         a = qdd_d + self._Md_inv @ (tau_int - self.D @ ed - self.K @ e)
         return ops.inverse_dynamics(q, qd, a) - tau_int
 
@@ -283,6 +313,12 @@ class CartesianImpedance(Controller):
 
     def __call__(self, t, q, qd, f_int=None):
         q, qd = _states(q, qd, self.n)
+        return self._output_unchecked(t, q, qd, None if f_int is None else _force(f_int, self.task_dim))
+
+    def _output_unchecked(self, t, q, qd, f_int):
+        """The law at one state, without argument checks (``q, qd`` float arrays (n,), ``f_int``
+        (task_dim,) or None): the simulator's entry (``simulate`` checks once). It still raises
+        :class:`~impedlib.errors.SingularConfigurationError` where the law needs J^-1 or Lambda."""
         if self.redundant:
             return self._redundant(t, q, qd, f_int)
         x_d, v_d, a_d = self._reference(t)

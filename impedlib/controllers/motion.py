@@ -6,12 +6,27 @@ joint error :math:`e = q - q_d` (wrapped to (-pi, pi] on an arm).
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
 from .._validation import as_gain
 from ..references import Reference, Setpoint, as_reference
 from ._base import Controller, _call_doc, _infer_dim, _mv, _states, _time
 from ._model import _identity, _Model, _wrap
 
 __all__ = ["PD", "PDGravity", "ComputedTorque"]
+
+_PI = math.pi
+
+
+def _dot(row: list[float], x: list[float]) -> float:
+    """``row . x`` of float lists, summed left to right (the order of a matrix-vector product)."""
+    total = row[0] * x[0]
+    for a, b in zip(row[1:], x[1:]):
+        total += a * b
+    return total
+
 
 _JOINTS = "Joint angles (rad) and rates (rad/s), or position (m) and velocity (m/s) of a point mass."
 
@@ -62,9 +77,17 @@ class PD(Controller):
 
     def __call__(self, t, q, qd, f_int=None):
         q, qd = _states(q, qd, self.n, batch=True)
+        if q.ndim == 1:
+            return self._output_unchecked(t, q, qd, None)
         q_d, qd_d, _ = self.target(_time(t, q.shape[:-1]))
         e = self._wrap(q - q_d)
         return -_mv(self.Kp, e) - _mv(self.Kd, qd - qd_d)
+
+    def _output_unchecked(self, t, q, qd, f):
+        """The law at one state, without checks (``q, qd`` float arrays (n,); ``f`` unused): the
+        simulator's entry (``simulate`` checks once)."""
+        q_d, qd_d, _ = self.target(t)
+        return -(self.Kp @ self._wrap(q - q_d)) - self.Kd @ (qd - qd_d)
 
     __call__.__doc__ = _call_doc(
         batch=True, what="The PD torque (or force) ``-Kp e - Kd (qd - qd_d)``.",
@@ -115,6 +138,7 @@ class PDGravity(Controller):
         n = ops.n
         self.model, self.n, self.task_dim = model, n, ops.task_dim
         self._wrap = _wrap if ops.is_angular else _identity
+        self._angular = ops.is_angular
         self.target = target
         self.Kp = as_gain(Kp, "Kp", n)
         self.Kd = as_gain(Kd, "Kd", n)
@@ -140,6 +164,7 @@ class PDGravity(Controller):
         self._target = as_reference(value, "target", dim=self.n)
         # a constant target needs no reference evaluation per call (simulate calls this every step)
         self._fixed = self._target.value.copy() if isinstance(self._target, Setpoint) else None
+        self._fixed_list = None if self._fixed is None else self._fixed.tolist()
 
     def __call__(self, t, q, qd, f_int=None):
         q, qd = _states(q, qd, self.n, batch=True)
@@ -147,10 +172,34 @@ class PDGravity(Controller):
             q_d, qd_d, _ = self._target(_time(t, q.shape[:-1]))
             return (self._ops.g_batch(q) - _mv(self.Kp, self._wrap(q - q_d))
                     - _mv(self.Kd, qd - qd_d))
-        if self._fixed is not None:
-            return self._g(q) - self.Kp @ self._wrap(q - self._fixed) - self.Kd @ qd
-        q_d, qd_d, _ = self._target(t)
-        return self._g(q) - self.Kp @ self._wrap(q - q_d) - self.Kd @ (qd - qd_d)
+        return self._output_unchecked(t, q, qd, None)
+
+    def _output_unchecked(self, t, q, qd, f):
+        """The law at one state, without checks (``q, qd`` float arrays (n,); ``f`` unused): the
+        simulator's entry (``simulate`` checks once).
+
+        With a setpoint it runs in plain floats: the error, its wrap test (an error already in (-pi, pi]
+        is left as it is, like :func:`~impedlib.plants.wrap_angle`) and the gain products, summed in the
+        order of the matrix product (the same numbers up to the last bit of a non-diagonal gain).
+        """
+        fixed = self._fixed_list
+        if fixed is None:
+            q_d, qd_d, _ = self._target(t)
+            return self._g(q) - self.Kp @ self._wrap(q - q_d) - self.Kd @ (qd - qd_d)
+        e = [a - b for a, b in zip(q.tolist(), fixed)]
+        if self._angular and not all([-_PI < x <= _PI for x in e]):
+            e = self._wrap(np.array(e)).tolist()
+        v = qd.tolist()
+        g = self._g(q).tolist()
+        kp, kd = self.Kp.tolist(), self.Kd.tolist()
+        if self.n == 2:                               # the arm of the lessons, unrolled
+            (a, b), (c, d) = kp
+            (h, i), (j, k) = kd
+            e1, e2 = e
+            v1, v2 = v
+            return np.array([g[0] - (a * e1 + b * e2) - (h * v1 + i * v2),
+                             g[1] - (c * e1 + d * e2) - (j * v1 + k * v2)])
+        return np.array([gr - _dot(pr, e) - _dot(dr, v) for gr, pr, dr in zip(g, kp, kd)])
 
     __call__.__doc__ = _call_doc(
         batch=True, what="The torque ``g(q) - Kp e - Kd (qd - qd_d)`` (e wrapped for an arm).",
@@ -207,10 +256,17 @@ class ComputedTorque(Controller):
 
     def __call__(self, t, q, qd, f_int=None):
         q, qd = _states(q, qd, self.n, batch=True)
+        if q.ndim == 1:
+            return self._output_unchecked(t, q, qd, None)
         q_d, qd_d, qdd_d = self.reference(_time(t, q.shape[:-1]))
         a = qdd_d - _mv(self.Kd, qd - qd_d) - _mv(self.Kp, self._wrap(q - q_d))
-        if q.ndim == 2:
-            return self._ops.inverse_dynamics_batch(q, qd, a)
+        return self._ops.inverse_dynamics_batch(q, qd, a)
+
+    def _output_unchecked(self, t, q, qd, f):
+        """The law at one state, without checks (``q, qd`` float arrays (n,); ``f`` unused): the
+        simulator's entry (``simulate`` checks once)."""
+        q_d, qd_d, qdd_d = self.reference(t)
+        a = qdd_d - self.Kd @ (qd - qd_d) - self.Kp @ self._wrap(q - q_d)
         return self._ops.inverse_dynamics(q, qd, a)
 
     __call__.__doc__ = _call_doc(

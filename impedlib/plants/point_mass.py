@@ -106,17 +106,23 @@ class PointMass:
 
     def _forward_dynamics_unchecked(self, x, v, f, f_int=None) -> np.ndarray:
         """Unchecked single-state forward dynamics (see the module docstring)."""
+        if type(f) is not np.ndarray:
+            f = np.asarray(f, dtype=float)
         if f_int is None:
-            return np.asarray(f, dtype=float) * self._inv_mass
-        return (np.asarray(f, dtype=float) + np.asarray(f_int, dtype=float)) * self._inv_mass
+            return f * self._inv_mass
+        return (f + f_int) * self._inv_mass
 
     def _end_effector_unchecked(self, x) -> np.ndarray:
-        """Unchecked single-state end-effector position (the position itself)."""
-        return np.array(x, dtype=float)
+        """Unchecked single-state end-effector position: the position itself.
+
+        A float array is returned as it is, not copied (the simulator's hot path calls this at every
+        evaluation; its callers only read it). Anything else becomes a new float array.
+        """
+        return x if type(x) is np.ndarray and x.dtype == np.float64 else np.array(x, dtype=float)
 
     def _end_effector_velocity_unchecked(self, x, v) -> np.ndarray:
-        """Unchecked single-state end-effector velocity (the velocity itself)."""
-        return np.array(v, dtype=float)
+        """Unchecked single-state end-effector velocity: the velocity itself (a float array, not copied)."""
+        return v if type(v) is np.ndarray and v.dtype == np.float64 else np.array(v, dtype=float)
 
     def inverse_dynamics(self, x, v, a, f_int=None) -> np.ndarray:
         """Control force ``f = m a - f_int`` (N) that produces the acceleration ``a``.

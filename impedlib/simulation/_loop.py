@@ -185,7 +185,7 @@ class ClosedLoop:
         self._fd = getattr(plant, "_forward_dynamics_unchecked", None) or plant.forward_dynamics
         self._ee = getattr(plant, "_end_effector_unchecked", None) or plant.end_effector
         self._eev = getattr(plant, "_end_effector_velocity_unchecked", None) or plant.end_effector_velocity
-        self._tau = controller.output if self.n_ctrl else controller
+        self._tau = controller.output if self.n_ctrl else _single_state_entry(controller)
         self._env_force = self.env.raw_force
         self._free, self._plain = self.env.free, self.size == 2 * n
         self._last: tuple = (None, None, None)
@@ -366,7 +366,7 @@ class ClosedLoop:
         """The controller's output at every sample: one batched call if it accepts batches."""
         count, n = len(t), self.n
         if getattr(self.controller, "supports_batch", False):
-            tau = (self._tau(t, q, qd, f_int, z_ctrl) if self.n_ctrl else self._tau(t, q, qd, f_int))
+            tau = (self._tau(t, q, qd, f_int, z_ctrl) if self.n_ctrl else self.controller(t, q, qd, f_int))
             tau = np.asarray(tau, dtype=float)
             if tau.shape == (count, n):
                 return tau
@@ -380,6 +380,28 @@ class ClosedLoop:
     def _tau_row(self, t, q, qd, f, z) -> np.ndarray:
         """The controller's output at one sample, checked."""
         return self._checked_tau(self._tau(t, q, qd, f, z) if self.n_ctrl else self._tau(t, q, qd, f))
+
+
+def _single_state_entry(controller) -> Callable:
+    """What the right-hand side calls for ``tau``: the controller's unchecked single-state entry
+    ``_output_unchecked(t, q, qd, f_int)`` where its class defines one, else the controller itself.
+
+    ``simulate`` has checked the shapes once (``q, qd`` float arrays (n,), ``f_int`` (task_dim,)), so the
+    per-call argument checks of ``__call__`` are skipped. A subclass that overrides ``__call__`` below the
+    class that defines ``_output_unchecked`` is called through ``__call__``: its own law is the one to run.
+    """
+    fast = getattr(controller, "_output_unchecked", None)
+    if not callable(fast):
+        return controller
+    call_owner = fast_owner = None
+    for cls in type(controller).__mro__:
+        if call_owner is None and "__call__" in cls.__dict__:
+            call_owner = cls
+        if fast_owner is None and "_output_unchecked" in cls.__dict__:
+            fast_owner = cls
+    if fast_owner is None or call_owner is None or not issubclass(fast_owner, call_owner):
+        return controller
+    return fast
 
 
 def _controller_states(controller) -> int:
