@@ -294,6 +294,11 @@ class Wall(Environment):
         f = np.multiply.outer(push, self.normal) if np.ndim(push) else push * self.normal
         return f + 0.0                                      # no negative zeros
 
+    def _force_unchecked(self, t, x, xd, z) -> np.ndarray:
+        """:meth:`force` at one state, without checks: ``x, xd`` float arrays of shape (task_dim,) (the
+        simulator's entry; ``simulate`` checks the shapes once)."""
+        return self._force_single(x.tolist(), xd.tolist())
+
     def _force_single(self, x: list[float], xd: list[float]) -> np.ndarray:
         """:meth:`force` at one state given as lists of floats: the same law in plain float arithmetic."""
         n = self._normal

@@ -23,7 +23,7 @@ _PI = math.pi
 def _dot(row: list[float], x: list[float]) -> float:
     """``row . x`` of float lists, summed left to right (the order of a matrix-vector product)."""
     total = row[0] * x[0]
-    for a, b in zip(row[1:], x[1:]):
+    for a, b in zip(row[1:], x[1:], strict=True):
         total += a * b
     return total
 
@@ -186,7 +186,7 @@ class PDGravity(Controller):
         if fixed is None:
             q_d, qd_d, _ = self._target(t)
             return self._g(q) - self.Kp @ self._wrap(q - q_d) - self.Kd @ (qd - qd_d)
-        e = [a - b for a, b in zip(q.tolist(), fixed)]
+        e = [a - b for a, b in zip(q.tolist(), fixed, strict=True)]
         if self._angular and not all([-_PI < x <= _PI for x in e]):
             e = self._wrap(np.array(e)).tolist()
         v = qd.tolist()
@@ -199,7 +199,7 @@ class PDGravity(Controller):
             v1, v2 = v
             return np.array([g[0] - (a * e1 + b * e2) - (h * v1 + i * v2),
                              g[1] - (c * e1 + d * e2) - (j * v1 + k * v2)])
-        return np.array([gr - _dot(pr, e) - _dot(dr, v) for gr, pr, dr in zip(g, kp, kd)])
+        return np.array([gr - _dot(pr, e) - _dot(dr, v) for gr, pr, dr in zip(g, kp, kd, strict=True)])
 
     __call__.__doc__ = _call_doc(
         batch=True, what="The torque ``g(q) - Kp e - Kd (qd - qd_d)`` (e wrapped for an arm).",

@@ -98,9 +98,11 @@ class _RkPolynomial:
         self.k = dense.Q.shape[1]
 
     def __call__(self, t):
-        if np.ndim(t) != 0:
+        if type(t) is not float and np.ndim(t) != 0:
             x = (np.asarray(t, dtype=float) - self.t_old) / self.h
-            powers = np.cumprod(np.broadcast_to(x, (self.k, x.shape[0])), axis=0)
+            powers = np.empty((self.k, x.shape[0]))
+            powers[:] = x                                  # the rows x, x^2, ... (a running product)
+            np.cumprod(powers, axis=0, out=powers)
             return self.h * (self.Q @ powers) + self.y_old[:, None]
         x = (t - self.t_old) / self.h
         powers = [x]

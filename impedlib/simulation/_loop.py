@@ -77,6 +77,9 @@ class _Environment:
         self.n_states = int(getattr(env, "n_states", 0) or 0) if self.protocol else 0
         self.batch = bool(getattr(env, "supports_batch", False)) and self.protocol
         self.raw_force = env.force if self.protocol else (lambda t, x, xd, z: env(t, x, xd))   # unchecked
+        #: what the right-hand side calls: the environment's single-state entry where it has one
+        self.single_force = _single_state_entry(env, "force", "_force_unchecked") if self.protocol else (
+            self.raw_force)
         self._shape = (task_dim,)
 
     def initial_state(self) -> np.ndarray:
@@ -186,7 +189,7 @@ class ClosedLoop:
         self._ee = getattr(plant, "_end_effector_unchecked", None) or plant.end_effector
         self._eev = getattr(plant, "_end_effector_velocity_unchecked", None) or plant.end_effector_velocity
         self._tau = controller.output if self.n_ctrl else _single_state_entry(controller)
-        self._env_force = self.env.raw_force
+        self._env_force = self.env.single_force
         self._free, self._plain = self.env.free, self.size == 2 * n
         self._last: tuple = (None, None, None)
         #: the right-hand side the integrator calls: :meth:`derivative`, or its form for no extra states
@@ -382,26 +385,28 @@ class ClosedLoop:
         return self._checked_tau(self._tau(t, q, qd, f, z) if self.n_ctrl else self._tau(t, q, qd, f))
 
 
-def _single_state_entry(controller) -> Callable:
-    """What the right-hand side calls for ``tau``: the controller's unchecked single-state entry
-    ``_output_unchecked(t, q, qd, f_int)`` where its class defines one, else the controller itself.
+def _single_state_entry(obj, public: str = "__call__", fast: str = "_output_unchecked") -> Callable:
+    """What the right-hand side calls: the object's unchecked single-state entry where its class defines
+    one (a controller's ``_output_unchecked(t, q, qd, f_int)``, an environment's
+    ``_force_unchecked(t, x, xd, z)``), else the public method (``controller`` itself, ``env.force``).
 
     ``simulate`` has checked the shapes once (``q, qd`` float arrays (n,), ``f_int`` (task_dim,)), so the
-    per-call argument checks of ``__call__`` are skipped. A subclass that overrides ``__call__`` below the
-    class that defines ``_output_unchecked`` is called through ``__call__``: its own law is the one to run.
+    per-call argument checks of the public method are skipped. A subclass that overrides the public method
+    below the class that defines the fast entry is called through the public method: its own law runs.
     """
-    fast = getattr(controller, "_output_unchecked", None)
-    if not callable(fast):
-        return controller
-    call_owner = fast_owner = None
-    for cls in type(controller).__mro__:
-        if call_owner is None and "__call__" in cls.__dict__:
-            call_owner = cls
-        if fast_owner is None and "_output_unchecked" in cls.__dict__:
+    public_method = obj if public == "__call__" else getattr(obj, public)
+    entry = getattr(obj, fast, None)
+    if not callable(entry):
+        return public_method
+    public_owner = fast_owner = None
+    for cls in type(obj).__mro__:
+        if public_owner is None and public in cls.__dict__:
+            public_owner = cls
+        if fast_owner is None and fast in cls.__dict__:
             fast_owner = cls
-    if fast_owner is None or call_owner is None or not issubclass(fast_owner, call_owner):
-        return controller
-    return fast
+    if fast_owner is None or public_owner is None or not issubclass(fast_owner, public_owner):
+        return public_method
+    return entry
 
 
 def _controller_states(controller) -> int:
