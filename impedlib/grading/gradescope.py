@@ -34,6 +34,12 @@ import tempfile
 import zipfile
 from pathlib import Path
 
+from .. import __version__
+from ..course.layout import course_root
+from ..errors import ParameterError
+from ._plan import find_lecture, lecture_exercises, parse_notebook
+from .registry import get_exercise
+
 __all__ = ["build_bundle", "setup_script", "run_script", "add_arguments", "run"]
 
 
@@ -128,12 +134,6 @@ def build_bundle(lesson: str, out: str | Path, *, lectures: str | Path | None = 
     >>> build_bundle("02", "lesson02.zip", build_wheel=False)   # doctest: +SKIP
     PosixPath('lesson02.zip')
     """
-    from .. import __version__
-    from ..course.layout import course_root
-    from ..errors import ParameterError
-    from . import get_exercise
-    from ._plan import find_lecture, lecture_exercises, parse_notebook
-
     lesson = f"{lesson:02d}" if isinstance(lesson, int) else str(lesson)
     if len(lesson) != 2 or not lesson.isdigit():
         raise ParameterError(f"lesson must look like '02', got {lesson!r}")

@@ -45,11 +45,17 @@ from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
+import impedlib
+
+from .._validation import as_positive
+from ..course.layout import course_root
 from ..errors import ImpedlibError, ParameterError
 from . import _plan, sandbox
-from ._grade import GradeConfig, _base_report, grade_submission
+from ._grade import GradeConfig, _base_report, grade_submission, load_lecture
 from ._kernel import warm_up as kernel_warm_up
+from ._plan import SubmissionError, infer_lesson, lecture_exercises, notebook_lesson, parse_notebook
 from ._reports import gradescope_results, summary_table, write_class_report, write_csv, write_feedback, write_json
+from .registry import get_exercise
 
 __all__ = ["grade", "find_submissions", "read_submission", "SubmissionRefusedError", "default_lectures",
            "add_arguments", "run", "GradeConfig", "MAX_SUBMISSION_BYTES", "WARM_UP"]
@@ -79,8 +85,6 @@ GRADER_MEMORY_MB = 8192
 
 def _library_modules() -> tuple[str, ...]:
     """Every module of impedlib a reference or an extractor may use (all but the course tooling)."""
-    import impedlib
-
     out = []
     for info in pkgutil.walk_packages(impedlib.__path__, "impedlib."):
         name = info.name
@@ -102,8 +106,6 @@ def default_lectures() -> Path:
     >>> default_lectures().name
     'lectures'
     """
-    from ..course.layout import course_root
-
     return course_root() / "lectures"
 
 
@@ -236,10 +238,6 @@ def _preload(datas: list[bytes | None], config: GradeConfig) -> list[Path]:
     files on disk cannot change the verdicts of this batch; the watched files (engine, lesson specs,
     lectures) are hashed after each submission to warn about such an attempt.
     """
-    from . import get_exercise
-    from ._grade import load_lecture
-    from ._plan import SubmissionError, infer_lesson, lecture_exercises, notebook_lesson, parse_notebook
-
     lessons = {config.lesson} if config.lesson else set()
     if not config.lesson:
         for data in datas:
@@ -371,8 +369,6 @@ def grade(submissions: Iterable[str | os.PathLike], *, lesson: str | None = None
     >>> reports[0]["score"], reports[0]["exercises"][0]["status"]  # doctest: +SKIP
     (2.0, 'passed')
     """
-    from .._validation import as_positive
-
     found = _discover(submissions)
     paths = [p for p, _ in found]
     if jobs is None or isinstance(jobs, bool) or int(jobs) != jobs or jobs < 1:

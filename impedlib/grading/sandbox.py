@@ -55,6 +55,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import ImpedlibError
+from . import _plan
 
 __all__ = [
     "MODES",
@@ -688,8 +689,6 @@ def harden(paths=None) -> list[str]:
     if paths is None:
         pkg = Path(__file__).resolve().parent.parent
         paths = [str(pkg), *site.getsitepackages()]
-        from . import _plan  # noqa: PLC0415 - the grading plan is not needed by the sandbox otherwise
-
         secrets = [str(p) for p in _plan.secret_paths() if p.exists()]
     done = []
     for top in paths:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...plants import wrap_angle
 from ..compare import Compare
 from ..model import Case, Exercise, Mistake
 
@@ -284,7 +285,6 @@ GRAVITY = Exercise(
 
 def wrap_reference(theta):
     """Angles wrapped to (-pi, pi] (rad): the library's :func:`impedlib.dynamics.wrap_angle`."""
-    from ...dynamics import wrap_angle
 
     return np.asarray(wrap_angle(np.asarray(theta, dtype=float)), dtype=float)
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...controllers import PointMassImpedance
 from ..compare import Compare
 from ..model import Case, Exercise, Mistake
 
@@ -23,7 +24,6 @@ def _spd(rng, lo, hi, d=2):
 
 
 def _controller(m, K, B, xi_d, xid_d, xidd_d, inertia=None):
-    from ...controllers import PointMassImpedance
 
     ref = (np.array(xi_d, dtype=float), np.array(xid_d, dtype=float), np.array(xidd_d, dtype=float))
     return PointMassImpedance(mass=m, stiffness=K, damping=B, reference=lambda t: ref, inertia=inertia,

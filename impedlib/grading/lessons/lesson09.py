@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...plants import PlanarArm
 from ..compare import Compare, negated
 from ..model import Case, Exercise, Mistake
 
@@ -25,7 +26,6 @@ def _spd(rng, lo, hi, d=2):
 
 
 def _arms():
-    from ...dynamics import PlanarArm
 
     arm2a = PlanarArm.uniform_rods(2, mass=1.0, length=0.5)
     arm2b = PlanarArm(masses=[2.0, 0.8], lengths=[0.6, 0.4], com=[0.3, 0.15], inertias=[0.06, 0.012])
@@ -34,7 +34,6 @@ def _arms():
 
 
 def _arm4():
-    from ...dynamics import PlanarArm
 
     return PlanarArm.uniform_rods(4, mass=0.6, length=0.3)
 

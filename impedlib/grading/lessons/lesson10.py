@@ -13,6 +13,7 @@ import itertools
 
 import numpy as np
 
+from ...frequency import coupled_stability, interaction_port
 from ..compare import Compare, scaled
 from ..model import Case, Exercise, Mistake
 
@@ -20,7 +21,6 @@ __all__ = ["EXERCISES"]
 
 
 def _port(m, K, B, tau):
-    from ...frequency import interaction_port
 
     return interaction_port(m, K=K, B=B, tau_a=tau)
 
@@ -246,7 +246,6 @@ EX2 = Exercise(
 
 # --------------------------------------------------------------------------------------------- 10.2
 def _coupled_poles(m, K, B, tau, k_e):
-    from ...frequency import coupled_stability
 
     poles = coupled_stability(_port(m, K, B, tau), (0.0, 0.0, k_e)).poles
     return np.asarray(poles, dtype=complex)
