@@ -110,6 +110,8 @@ class PointMass:
             f = np.asarray(f, dtype=float)
         if f_int is None:
             return f * self._inv_mass
+        if type(f_int) is np.ndarray and f.shape == f_int.shape == (1,):      # 1-D: plain floats, same numbers
+            return np.array([(f.item() + f_int.item()) * self._inv_mass])
         return (f + f_int) * self._inv_mass
 
     def _end_effector_unchecked(self, x) -> np.ndarray:

@@ -9,6 +9,10 @@ two may be empty. One right-hand-side evaluation computes, in this order (``CONT
 3. ``tau = controller(t, q, qd, f_int)`` (a stateful controller: ``output(t, q, qd, f_int, z_ctrl)``);
 4. ``qdd = plant.forward_dynamics(q, qd, tau, f_int)``, and the derivatives of ``z_env`` and ``z_ctrl``.
 
+Each step calls the unchecked single-state form where there is one: the plant's ``_*_unchecked`` kernels,
+a controller's ``_output_unchecked`` and an environment's ``_force_unchecked`` (``simulate`` has checked
+the shapes once; :func:`_single_state_entry` says when a subclass's own public method runs instead).
+
 After the run, :meth:`ClosedLoop.record` recomputes the signals a trajectory carries (``tau``, ``f_int``,
 ``qdd``, ``x``, ``xd``, energies) over all samples at once: in one batched call wherever the plant, the
 controller or the environment accepts batches (class attribute ``supports_batch = True``), row by row
