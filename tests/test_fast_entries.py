@@ -172,6 +172,21 @@ def test_a_subclass_that_overrides_the_public_method_keeps_its_law():
     assert traj.q[-1, 0] > hard.q[-1, 0] + 1e-4
 
 
+def test_a_force_method_replaced_on_the_instance_is_called():
+    wall = Wall(point=0.3, normal=-1.0, stiffness=1e4)
+    calls = []
+
+    def spy(t, x, xd, z=None):
+        calls.append(t)
+        return Wall.force(wall, t, x, xd, z)
+
+    wall.force = spy
+    loop = ClosedLoop(PointMass(1.0), PointMassImpedance(1.0, 100.0, 20.0, 0.35), wall)
+    assert loop._env_force is spy
+    loop.rhs(0.5, np.array([0.31, 0.0]))
+    assert calls == [0.5]
+
+
 def test_point_mass_kernels_do_not_copy_float_states_and_convert_others():
     pm = PointMass(2.0)
     x = np.array([0.25])

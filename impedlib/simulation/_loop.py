@@ -400,7 +400,7 @@ def _single_state_entry(obj, public: str = "__call__", fast: str = "_output_unch
     """
     public_method = obj if public == "__call__" else getattr(obj, public)
     entry = getattr(obj, fast, None)
-    if not callable(entry):
+    if not callable(entry) or public in getattr(obj, "__dict__", {}):     # a method replaced on the instance
         return public_method
     public_owner = fast_owner = None
     for cls in type(obj).__mro__:
