@@ -408,3 +408,26 @@ def test_short_right_hand_sides_are_the_general_one():
     assert loop.rhs != loop.derivative
     for y in ([0.01, 0.3], [0.01, -0.3], [-0.01, 0.5]):
         np.testing.assert_array_equal(loop.rhs(0.0, np.array(y)), loop.derivative(0.0, np.array(y)))
+
+
+@pytest.mark.parametrize("who", ["controller", "environment"])
+def test_a_law_that_writes_into_the_state_it_is_given_is_stopped_not_obeyed(who):
+    """The controller's q, qd and a point mass's end-effector x are views of the solver's state: a user law
+    that modified them in place would silently change the trajectory; it gets a read-only error instead."""
+    plant = PointMass(1.0, dim=1)
+
+    def pushy_controller(t, q, qd, f_int):
+        q -= 0.1                               # in place: would move the mass without a force
+        return -10.0 * q - 2.0 * qd
+
+    def pushy_wall(t, x, xd):
+        x[...] = 0.0                           # in place: would teleport the mass to the wall
+        return np.zeros(1)
+
+    def spring(t, q, qd, f_int):
+        return -10.0 * q - 2.0 * qd
+
+    controller, environment = (pushy_controller, None) if who == "controller" else (spring, pushy_wall)
+    with pytest.raises(ValueError, match="read-only") as info:
+        simulate(plant, controller, [0.3], [0.0], 1.0, environment)
+    assert info.value.time == 0.0

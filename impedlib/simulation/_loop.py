@@ -227,6 +227,7 @@ class ClosedLoop:
         """
         n = self.n
         q, qd = y[:n], y[n:2 * n]
+        q.flags.writeable = qd.flags.writeable = False   # views of the solver's state: a law may not write them
         try:
             if self._free:
                 f = self._zero_force             # the controller measures zeros; the plant is given None
@@ -250,6 +251,7 @@ class ClosedLoop:
         """:meth:`derivative` with no environment and no controller state: the same steps, fewer branches."""
         n = self.n
         q, qd = y[:n], y[n:]
+        q.flags.writeable = qd.flags.writeable = False
         try:
             tau = self._tau(t, q, qd, self._zero_force)
             if not (type(tau) is np.ndarray and tau.shape == self._tau_shape):
@@ -265,6 +267,7 @@ class ClosedLoop:
         """:meth:`derivative` when neither the environment nor the controller has a state of its own."""
         n = self.n
         q, qd = y[:n], y[n:]
+        q.flags.writeable = qd.flags.writeable = False
         try:
             f = self._env_force(t, self._ee(q), self._eev(q, qd), _NO_STATE)
             if not (type(f) is np.ndarray and f.shape == self._force_shape):
