@@ -82,9 +82,10 @@ class Compare:
         orientation is the point of the exercise (a column, not a row): then shapes must agree exactly
         (a float still equals a 0-d array).
 
-    Returns (when called)
-    ---------------------
-    None if equal, else a sentence saying what differs.
+    Notes
+    -----
+    Calling a Compare, ``cmp(expected, got, case)``, returns None when the two are equal within the
+    tolerances, else a sentence saying what differs.
 
     Examples
     --------
