@@ -19,14 +19,11 @@ import inspect
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from ..errors import ParameterError
-
-if TYPE_CHECKING:  # for annotations only: the data model imports this module
-    from .model import Case
 
 __all__ = [
     "SpecError",
@@ -117,7 +114,7 @@ class Compare:
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise SpecError(f"Compare.{name} must be True or False, got {getattr(self, name)!r}")
 
-    def __call__(self, expected: Any, got: Any, case: Case | None = None) -> str | None:
+    def __call__(self, expected: Any, got: Any, case: Any = None) -> str | None:  # case: a model.Case
         return _diff(expected, got, "", self)
 
 
