@@ -229,3 +229,33 @@ def test_relative_imports_are_resolved():
     assert _resolve("impedlib.grading.engine", False, node) == "impedlib.errors"
     node = ast.parse("from . import model").body[0]
     assert _resolve("impedlib.grading", True, node) == "impedlib.grading"
+
+
+def _function_body_imports(module: str) -> list[str]:
+    path = MODULES[module]
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    found = []
+    for fn in ast.walk(tree):
+        if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
+        for node in ast.walk(fn):
+            if isinstance(node, ast.ImportFrom) and (node.level > 0 or (node.module or "").startswith("impedlib")):
+                found.append(f"line {node.lineno}: from {'.' * node.level}{node.module or ''} import ...")
+            elif isinstance(node, ast.Import) and any(a.name.startswith("impedlib") for a in node.names):
+                found.append(f"line {node.lineno}: import {', '.join(a.name for a in node.names)}")
+    return found
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_no_import_of_the_package_inside_a_function(module):
+    """The package's own modules are imported at the top of a module, where a reader sees the dependency
+    (an import in a function hides a layering edge and usually a cycle)."""
+    assert _function_body_imports(module) == []
+
+
+def test_the_function_body_import_finder_finds_one(tmp_path, monkeypatch):
+    fake = tmp_path / "impedlib" / "x.py"
+    fake.parent.mkdir()
+    fake.write_text("def f():\n    from .errors import ImpedlibError\n    import impedlib.plants\n")
+    monkeypatch.setitem(MODULES, "impedlib.x", fake)
+    assert len(_function_body_imports("impedlib.x")) == 2
