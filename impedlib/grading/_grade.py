@@ -352,6 +352,8 @@ def _fatal(ex: str, spec, out, entries: dict, what: str, by_notebook: bool, conf
 def _judge(ex: str, spec, cases: list, out, nonce: str, cell_err: str, has_cell: bool, entries: dict,
            report_notes: list) -> None:
     collected, problem = decode_payloads(out.payloads, ex, nonce)
+    if getattr(out, "payloads_dropped", 0):
+        collected, problem = None, "the grader cell produced more than one set of answers (tampering?)"
     if collected is not None and collected.get("missing_answer"):
         if cell_err.startswith("NotImplementedError"):
             text = ("not attempted yet: the exercise cell still raises NotImplementedError. Replace the "

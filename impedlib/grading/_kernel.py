@@ -42,10 +42,14 @@ from . import sandbox
 from .sandbox import Cgroup, Policy
 
 __all__ = ["Kernel", "CellOutcome", "kernel_command", "kernel_environment", "KERNEL_ENV",
-           "MAX_MESSAGE_BYTES"]
+           "MAX_MESSAGE_BYTES", "MAX_PAYLOADS"]
 
 #: the largest message (bytes) a kernel may send the grading process; a larger one drops the connection
 MAX_MESSAGE_BYTES = 32 * 2**20
+
+#: display payloads of the watched MIME type one cell may hand back (more are counted, not kept: each may
+#: take MAX_MESSAGE_BYTES, and a cell publishing hundreds of them would fill the grading process's memory)
+MAX_PAYLOADS = 4
 
 # environment every grading kernel gets (one BLAS thread per kernel: --jobs N kernels share the cores)
 KERNEL_ENV = {
@@ -178,7 +182,10 @@ class CellOutcome:
     dropped : int
         Characters of output dropped past the budget.
     payloads : list
-        The data of every display message carrying the watched MIME type, in order.
+        The data of the display messages carrying the watched MIME type, in order (the first
+        :data:`MAX_PAYLOADS`).
+    payloads_dropped : int
+        Display messages of the watched MIME type past :data:`MAX_PAYLOADS`, counted and dropped.
     elapsed : float
         Wall time of the cell, seconds.
     restarted : bool
@@ -191,6 +198,7 @@ class CellOutcome:
     text: str = ""
     dropped: int = 0
     payloads: list = field(default_factory=list)
+    payloads_dropped: int = 0
     elapsed: float = 0.0
     restarted: bool = False
 
@@ -440,7 +448,10 @@ class Kernel:
             elif mtype in ("display_data", "execute_result", "update_display_data"):
                 data = content.get("data", {})
                 if self.watch_mime is not None and self.watch_mime in data:
-                    out.payloads.append(data[self.watch_mime])
+                    if len(out.payloads) < MAX_PAYLOADS:
+                        out.payloads.append(data[self.watch_mime])
+                    else:
+                        out.payloads_dropped += 1
             elif mtype == "error":
                 if out.status == "ok":
                     out.status = "error"

@@ -367,7 +367,7 @@ def decode_payloads(payloads: list[Any], exercise_id: str, nonce: str) -> tuple[
             continue
         try:
             data = json.loads(p["json"])
-        except (json.JSONDecodeError, RecursionError):
+        except (ValueError, RecursionError):   # ValueError: also an int past Python's digit limit
             continue
         if isinstance(data, dict) and data.get("exercise") == exercise_id:
             good.append(data)
