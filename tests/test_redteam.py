@@ -14,6 +14,10 @@ Attacks found (see the report of reviewer R3):
 - **a huge int in the payload**: a forged payload whose JSON holds an int of more than 4300 digits made
   ``json.loads`` raise a plain ``ValueError`` that ``decode_payloads`` did not catch: the whole
   submission became "the grader failed". Now that payload is ignored like any unreadable one.
+- **signed payload bombs**: an earlier cell that patches ``IPython.display.publish_display_data`` sees
+  the grader cell's payload and its nonce, and can publish more payloads with that nonce, each 32 MiB of
+  ``[],`` (about 750 MB once parsed); ``decode_payloads`` parsed every one of them before refusing the
+  set. Now a second signed payload is refused before any is parsed.
 """
 
 from __future__ import annotations
@@ -125,5 +129,17 @@ def test_a_payload_with_a_huge_int_is_ignored_not_raised():
     forged = {"nonce": nonce, "json": '{"exercise": "98.1", "cases": [' + "1" * 5000 + "]}"}
     honest = {"nonce": nonce, "json": json.dumps({"exercise": "98.1", "cases": []})}
     assert decode_payloads([forged], "98.1", nonce) == (None, "the grader could not collect the answer")
-    collected, problem = decode_payloads([forged, honest], "98.1", nonce)
-    assert problem == "" and collected == {"exercise": "98.1", "cases": []}
+    assert decode_payloads([honest], "98.1", nonce) == ({"exercise": "98.1", "cases": []}, "")
+
+
+def test_a_second_signed_payload_is_refused_before_it_is_parsed(monkeypatch):
+    """A patched publish_display_data sees the nonce and can add payloads: none of them is parsed."""
+    nonce = "n" * 32
+    honest = {"nonce": nonce, "json": json.dumps({"exercise": "98.1", "cases": []})}
+    bomb = {"nonce": nonce, "json": '{"exercise": "98.1", "x": [' + "[]," * 1000 + "[]]}"}
+    parsed = []
+    real_loads = json.loads
+    monkeypatch.setattr(json, "loads", lambda text, *a, **k: parsed.append(len(text)) or real_loads(text, *a, **k))
+    collected, problem = decode_payloads([honest, bomb, bomb], "98.1", nonce)
+    assert collected is None and "tampering" in problem
+    assert parsed == []

@@ -360,11 +360,17 @@ def grader_source(exercise_id: str, answer_name: str, nonce: str, *, inputs: lis
 
 
 def decode_payloads(payloads: list[Any], exercise_id: str, nonce: str) -> tuple[dict | None, str]:
-    """Pick the grader cell's payload; return ``(collected, problem)`` (problem ``""`` when fine)."""
+    """Pick the grader cell's payload; return ``(collected, problem)`` (problem ``""`` when fine).
+
+    A grader cell publishes one payload with the nonce: a second one is tampering, refused before any of
+    them is parsed (a forged payload of 32 MiB of ``[],`` takes about 750 MB once parsed).
+    """
+    signed = [p for p in payloads
+              if isinstance(p, dict) and p.get("nonce") == nonce and isinstance(p.get("json"), str)]
+    if len(signed) > 1:
+        return None, "the grader cell produced more than one set of answers (tampering?)"
     good = []
-    for p in payloads:
-        if not isinstance(p, dict) or p.get("nonce") != nonce or not isinstance(p.get("json"), str):
-            continue
+    for p in signed:
         try:
             data = json.loads(p["json"])
         except (ValueError, RecursionError):   # ValueError: also an int past Python's digit limit
