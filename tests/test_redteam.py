@@ -143,3 +143,22 @@ def test_a_second_signed_payload_is_refused_before_it_is_parsed(monkeypatch):
     collected, problem = decode_payloads([honest, bomb, bomb], "98.1", nonce)
     assert collected is None and "tampering" in problem
     assert parsed == []
+
+
+@needs_sandbox
+@pytest.mark.xfail(strict=True, reason="not fixed (runner.py, not this reviewer's file): two submissions that "
+                   "map to one student (a folder bob/ and a top-level bob.ipynb) give two CSV rows for bob "
+                   "with no warning, so a gradebook import keyed by student may take the forged 0")
+def test_two_submissions_for_one_student_are_flagged(tmp_path):
+    proc, rows = _grade(tmp_path, {"bob": fc._bytes(fc._solved())})
+    forged = tmp_path / "subs" / "bob.ipynb"            # a top-level file named after a classmate
+    forged.write_bytes(fc._bytes(fc.lecture_notebook()))
+    course = tmp_path / "course" / "lectures"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(fc.SITE), str(REPO)]))
+    run = subprocess.run([sys.executable, "-m", "impedlib", "grade", str(tmp_path / "subs"), "--lesson", "98",
+                          "--lectures", str(course), "--jobs", "2", "--json", str(tmp_path / "out2"), "-q"],
+                         capture_output=True, text=True, env=env, timeout=600)
+    reports = [json.loads(f.read_text()) for f in (tmp_path / "out2").glob("*.json")]
+    assert [r["student"] for r in reports].count("bob") == 2          # the collision is real...
+    notes = " ".join(" ".join(r.get("notes", []) + r.get("warnings", [])) for r in reports)
+    assert "bob" in notes and ("same student" in notes or "two submissions" in notes), run.stdout  # ...and flagged
