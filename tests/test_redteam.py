@@ -4,7 +4,7 @@ Each test reproduces one attack that worked against the grader, as a crafted sub
 tests/grader_fixtures) graded by ``python -m impedlib grade`` in a subprocess, or as a unit test of the
 piece that failed, and asserts the defended outcome.
 
-Attacks found (see the report of reviewer R3):
+Attacks found (see the report of reviewer R3; a strict xfail marks one left open):
 
 - **payload flood**: a cell publishing hundreds of 16 MiB display messages under the grader's MIME type
   made the grading process keep every one of them (``CellOutcome.payloads`` had no bound). With
@@ -18,6 +18,11 @@ Attacks found (see the report of reviewer R3):
   the grader cell's payload and its nonce, and can publish more payloads with that nonce, each 32 MiB of
   ``[],`` (about 750 MB once parsed); ``decode_payloads`` parsed every one of them before refusing the
   set. Now a second signed payload is refused before any is parsed.
+- **huge feedback**: an answer returning a 3 MB string (or a 40 000-key dict) put all of it after
+  ``got:`` in the feedback, so in the JSON and Markdown reports, the class view and Gradescope's
+  results.json. Now each shown value is clipped to ``MAX_SHOWN_CHARS``.
+- **one student, two rows** (open, strict xfail): a top-level ``bob.ipynb`` beside the folder ``bob/``
+  gives two CSV rows for student ``bob`` and no warning.
 """
 
 from __future__ import annotations
@@ -162,3 +167,20 @@ def test_two_submissions_for_one_student_are_flagged(tmp_path):
     assert [r["student"] for r in reports].count("bob") == 2          # the collision is real...
     notes = " ".join(" ".join(r.get("notes", []) + r.get("warnings", [])) for r in reports)
     assert "bob" in notes and ("same student" in notes or "two submissions" in notes), run.stdout  # ...and flagged
+
+
+def test_a_huge_returned_value_is_clipped_in_the_feedback():
+    """An answer returning a 3 MB string put all of it in every report; the feedback now shows 2000 chars."""
+    from impedlib.grading import Case, Compare, Exercise
+    from impedlib.grading._collect import collect_inputs
+    from impedlib.grading.engine import MAX_SHOWN_CHARS, judge
+
+    ex = Exercise(id="99.4", title="square", points=2, answer_name="sq", kind="function",
+                  cases=[Case("x = 3", args=(3.0,))], reference=lambda x: x * x, compare=Compare(rtol=1e-9))
+    for answer in (lambda x: "x" * 3_000_000, lambda x: {i: i for i in range(40_000)}, lambda x: 10 ** 4000):
+        result = judge(ex, {"cases": collect_inputs(answer, [((3.0,), {})], kind="function", answer_name="sq")})
+        assert result.status == "failed" and result.score == 0
+        assert "got:" in result.feedback and "more characters" in result.feedback
+        assert len(result.feedback) < 3 * MAX_SHOWN_CHARS
+    small = judge(ex, {"cases": collect_inputs(lambda x: 2 * x, [((3.0,), {})], kind="function", answer_name="sq")})
+    assert "got:      6.0" in small.feedback and "more characters" not in small.feedback

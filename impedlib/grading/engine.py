@@ -41,6 +41,14 @@ __all__ = ["collect", "judge", "check", "CheckFailed", "CheckResult", "MAX_COLLE
 
 _ARG_NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]{0,40}(\[\d{1,3}\])?$|^argument \d{1,3}$")
 _MAX_WARNED_ARGS = 8
+#: characters of an expected or returned value (and of the sentence on them) the feedback shows: an answer
+#: returning a 5 MB string put all of it in the report, the feedback file, the class view and Gradescope
+MAX_SHOWN_CHARS = 2000
+
+
+def _clip(text: str, limit: int = MAX_SHOWN_CHARS) -> str:
+    """``text`` cut to ``limit`` characters, saying how many were left out."""
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text) - limit} more characters)"
 
 
 class CheckFailed(ImpedlibError, AssertionError):
@@ -402,10 +410,11 @@ def judge(exercise_id: str | Exercise, collected: Any, *, cases: Sequence[Case] 
     else:
         expected, got = first_bad["expected"], first_bad["got"]
         e_txt, g_txt, _ = format_pair(expected, got, ex.compare if isinstance(ex.compare, Compare) else None)
+        e_txt, g_txt = _clip(e_txt), _clip(g_txt)
         pad = "\n" + " " * len("expected: ")  # align the rows of a matrix under the first one
         lines.append(f"expected: {e_txt.replace(chr(10), pad)}{_units_after(ex, expected)}")
         lines.append(f"got:      {g_txt.replace(chr(10), pad)}{_units_after(ex, got)}")
-        lines.append(first_bad["info"].message)
+        lines.append(_clip(first_bad["info"].message or ""))
         if got is None and expected is not None and first_bad["mistake"] is None:  # a mistake's hint says more
             lines.append("your function returned None: did you forget `return`?" if ex.kind == "function"
                          else "the value is None: assign the result of your computation to "
