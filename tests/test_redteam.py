@@ -23,6 +23,8 @@ Attacks found (see the report of reviewer R3; a strict xfail marks one left open
   results.json. Now each shown value is clipped to ``MAX_SHOWN_CHARS``.
 - **one student, two rows** (open, strict xfail): a top-level ``bob.ipynb`` beside the folder ``bob/``
   gives two CSV rows for student ``bob`` and no warning.
+- **disk fill** (open, strict xfail): the kernel's working folder is a host folder bound read-write and
+  ``RLIMIT_FSIZE`` caps one file, not the total, so a kernel writing many 256 MiB files fills the disk.
 """
 
 from __future__ import annotations
@@ -184,3 +186,26 @@ def test_a_huge_returned_value_is_clipped_in_the_feedback():
         assert len(result.feedback) < 3 * MAX_SHOWN_CHARS
     small = judge(ex, {"cases": collect_inputs(lambda x: 2 * x, [((3.0,), {})], kind="function", answer_name="sq")})
     assert "got:      6.0" in small.feedback and "more characters" not in small.feedback
+
+
+@needs_sandbox
+@pytest.mark.xfail(strict=True, reason="not fixed (sandbox.py / _kernel.py, not this reviewer's files): the "
+                   "working folder is a host folder bound read-write, RLIMIT_FSIZE caps one file only, so a "
+                   "kernel writing many files fills the grading machine's disk (76 GB free here) and every "
+                   "later kernel and report write fails; a size-limited tmpfs (bwrap --size) would bound it")
+def test_the_working_folder_cannot_fill_the_disk(tmp_path):
+    limit = 8 * 2**20
+    work = tmp_path / "work"
+    work.mkdir()
+    with Kernel(work, memory_limit=2**31, file_size_limit=limit, policy=sandbox.Policy("bwrap")) as k:
+        out = k.run("import os\nwritten = 0\n"
+                    "for i in range(12):\n"
+                    "    try:\n"
+                    f"        with open(f'f{{i}}', 'wb') as fh: fh.write(b'x' * ({limit} - 1))\n"
+                    f"        written += {limit} - 1\n"
+                    "    except OSError:\n"
+                    "        break\n"
+                    "print(written)\n", 60)
+        assert out.status == "ok", out.error
+        total = sum(f.stat().st_size for f in work.iterdir() if f.is_file())
+    assert total <= 4 * limit, f"the kernel wrote {total} bytes in {len(list(work.iterdir()))} files"
