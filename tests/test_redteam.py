@@ -189,10 +189,6 @@ def test_a_huge_returned_value_is_clipped_in_the_feedback():
 
 
 @needs_sandbox
-@pytest.mark.xfail(strict=True, reason="not fixed (sandbox.py / _kernel.py, not this reviewer's files): the "
-                   "working folder is a host folder bound read-write, RLIMIT_FSIZE caps one file only, so a "
-                   "kernel writing many files fills the grading machine's disk (76 GB free here) and every "
-                   "later kernel and report write fails; a size-limited tmpfs (bwrap --size) would bound it")
 def test_the_working_folder_cannot_fill_the_disk(tmp_path):
     limit = 8 * 2**20
     work = tmp_path / "work"

@@ -113,6 +113,18 @@ def _rlimits(memory_limit: int, file_size_limit: int, mode: str, max_processes: 
     return out
 
 
+def _folder_bytes(path: str) -> int:
+    """Bytes of the regular files under ``path`` (what a kernel's folder holds before it starts)."""
+    total = 0
+    for dirpath, _, filenames in os.walk(path):
+        for f in filenames:
+            try:
+                total += os.lstat(os.path.join(dirpath, f)).st_size
+            except OSError:
+                pass
+    return total
+
+
 def _give(path: str, uid: int) -> None:
     """Hand ``path`` (and what is in it) to ``uid``: the kernel works there."""
     for dirpath, _, filenames in os.walk(path):
@@ -256,6 +268,7 @@ class Kernel:
         self.starts = 0
         self.rundir: str | None = None
         self.cgroup: Cgroup | None = None
+        self._limited: list[str] = []
 
     @property
     def mode(self) -> str:
@@ -275,6 +288,11 @@ class Kernel:
         elif policy.mode == "user":
             uid = sandbox.next_user_uid()
         self.rundir = tempfile.mkdtemp(prefix="impedlib-kernel-")
+        # the total a kernel may write is bounded (a size-limited tmpfs over each writable folder), not only
+        # each file (RLIMIT_FSIZE): otherwise many files fill the grading machine's disk
+        work_bytes = (self.file_size_limit or 256 * 2**20) + _folder_bytes(self.cwd)
+        self._limited = [d for d, size in ((self.rundir, sandbox.RUNDIR_BYTES), (self.cwd, work_bytes))
+                         if policy.mode != "none" and sandbox.limit_folder(d, size)]
         for sub in ("ipython", "jupyter", "mpl"):
             os.mkdir(os.path.join(self.rundir, sub))
         if uid is not None:
@@ -352,6 +370,9 @@ class Kernel:
         cgroup, self.cgroup = self.cgroup, None
         if cgroup is not None:
             cgroup.destroy()
+        limited, self._limited = self._limited, []
+        for folder in limited:
+            sandbox.release_folder(folder)
         rundir, self.rundir = self.rundir, None
         if rundir is not None:
             shutil.rmtree(rundir, ignore_errors=True)

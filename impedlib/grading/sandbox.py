@@ -442,6 +442,46 @@ def destroy_all() -> int:
 # ------------------------------------------------------------------------------------------------------
 # the command of a confined kernel
 # ------------------------------------------------------------------------------------------------------
+#: bytes the kernel's run folder (connection file, sockets, IPython/Jupyter/matplotlib dirs) may hold
+RUNDIR_BYTES = 64 * 2**20
+
+
+def limit_folder(path: str | os.PathLike, size: int) -> bool:
+    """Put a size-limited tmpfs over the folder ``path`` (root only), keeping what is in it.
+
+    The kernel's writable folders are bound into its sandbox; RLIMIT_FSIZE caps one file, not their total,
+    so without this a kernel writing many files fills the grading machine's disk. A tmpfs of ``size``
+    bytes bounds the total, and its pages are charged to the writer's memory cgroup as well. Returns True
+    when the tmpfs is in place (False when not root, not on Linux, or ``mount`` is missing or refused:
+    the folder then stays a plain folder). Undo with :func:`release_folder`.
+    """
+    path = os.fspath(path)
+    mount = shutil.which("mount")
+    if os.name != "posix" or os.geteuid() != 0 or mount is None or size <= 0:
+        return False
+    held = tempfile.mkdtemp(prefix="impedlib-hold-")
+    try:
+        for name in os.listdir(path):
+            shutil.move(os.path.join(path, name), os.path.join(held, name))
+        st = os.stat(path)
+        proc = subprocess.run([mount, "-t", "tmpfs", "-o", f"size={int(size)},mode=0700,nosuid,nodev",
+                               "impedlib-kernel", path], capture_output=True, text=True, timeout=30)
+        if proc.returncode == 0:
+            os.chown(path, st.st_uid, st.st_gid)
+        for name in os.listdir(held):
+            shutil.move(os.path.join(held, name), os.path.join(path, name))
+        return proc.returncode == 0
+    finally:
+        shutil.rmtree(held, ignore_errors=True)
+
+
+def release_folder(path: str | os.PathLike) -> None:
+    """Unmount the tmpfs :func:`limit_folder` put over ``path`` (lazily: nothing may still hold it open)."""
+    umount = shutil.which("umount")
+    if umount is not None:
+        subprocess.run([umount, "-l", os.fspath(path)], capture_output=True, timeout=30)
+
+
 def _others_can_enter(path: Path) -> Path | None:
     """The first folder on ``path`` that other users cannot enter (None when every one is open)."""
     p = Path("/")
