@@ -153,9 +153,6 @@ def test_a_second_signed_payload_is_refused_before_it_is_parsed(monkeypatch):
 
 
 @needs_sandbox
-@pytest.mark.xfail(strict=True, reason="not fixed (runner.py, not this reviewer's file): two submissions that "
-                   "map to one student (a folder bob/ and a top-level bob.ipynb) give two CSV rows for bob "
-                   "with no warning, so a gradebook import keyed by student may take the forged 0")
 def test_two_submissions_for_one_student_are_flagged(tmp_path):
     proc, rows = _grade(tmp_path, {"bob": fc._bytes(fc._solved())})
     forged = tmp_path / "subs" / "bob.ipynb"            # a top-level file named after a classmate

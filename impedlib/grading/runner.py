@@ -484,7 +484,36 @@ def grade(submissions: Iterable[str | os.PathLike], *, lesson: str | None = None
         bar.close()
     out = [rep for rep in reports if rep is not None]
     _unique_names(out)
+    _flag_shared_students(out)
     return out
+
+
+def _flag_shared_students(reports: list[dict]) -> None:
+    """Warn on every report of a student who has more than one submission for the same lesson.
+
+    With one folder per student, a top-level file named after a classmate (``bob.ipynb`` beside ``bob/``)
+    maps to the same student; a gradebook keyed by student would take one of the rows at random.
+
+    Examples
+    --------
+    >>> reps = [{"student": "bob", "lesson": "02", "submission": "subs/bob/02.ipynb"},
+    ...         {"student": "bob", "lesson": "02", "submission": "subs/bob.ipynb"},
+    ...         {"student": "ann", "lesson": "02", "submission": "subs/ann/02.ipynb"}]
+    >>> _flag_shared_students(reps)
+    >>> [len(r.get("warnings", [])) for r in reps]
+    [1, 1, 0]
+    """
+    groups: dict[tuple, list[dict]] = {}
+    for rep in reports:
+        groups.setdefault((rep.get("student"), rep.get("lesson")), []).append(rep)
+    for (student, lesson), reps in groups.items():
+        if student is None or len(reps) < 2:
+            continue
+        where = ", ".join(str(r.get("submission", r.get("name", "?"))) for r in reps)
+        text = (f"{len(reps)} submissions for the same student {student!r} (lesson {lesson}): {where}; "
+                "decide which one counts before importing the grades")
+        for rep in reps:
+            rep.setdefault("warnings", []).append(text)
 
 
 def _hidden(found: list[tuple[Path, Path | None]], lectures: Path, hide: Iterable) -> tuple[str, ...]:
