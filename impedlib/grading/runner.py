@@ -507,8 +507,8 @@ def _flag_shared_students(reports: list[dict]) -> None:
     for rep in reports:
         groups.setdefault((rep.get("student"), rep.get("lesson")), []).append(rep)
     for (student, lesson), reps in groups.items():
-        if student is None or len(reps) < 2:
-            continue
+        if student is None or lesson is None or len(reps) < 2:
+            continue                     # files that are not a lesson's notebook already say why
         where = ", ".join(str(r.get("submission", r.get("name", "?"))) for r in reps)
         text = (f"{len(reps)} submissions for the same student {student!r} (lesson {lesson}): {where}; "
                 "decide which one counts before importing the grades")
