@@ -647,3 +647,25 @@ def test_a_grader_running_from_a_venv_under_tmp_can_start_its_kernels():
         assert proc.returncode == 0, proc.stdout + proc.stderr
     finally:
         shutil.rmtree(base, ignore_errors=True)
+
+
+def test_secrets_inside_a_checkout_under_tmp_stay_masked():
+    """A checkout under /tmp (a CI clone) is on sys.path, so the sandbox binds it back over the private
+    /tmp; its solutions/ and the other secrets must then be masked again, after that bind."""
+    base = tempfile.mkdtemp(prefix="impedlib-clone-", dir="/tmp")
+    try:
+        checkout = os.path.join(base, "main")
+        secret = os.path.join(checkout, "solutions")
+        os.makedirs(secret)
+        argv = sandbox._bwrap_prefix(sandbox.Policy("bwrap", hidden=(secret,)), [], [checkout])
+        binds = [i for i, a in enumerate(argv) if a == "--ro-bind" and argv[i + 1] == checkout]
+        masks = [i for i, a in enumerate(argv) if a == "--tmpfs" and argv[i + 1] == secret]
+        assert binds and masks and masks[0] > binds[0], argv
+        outside = tempfile.mkdtemp(prefix="impedlib-other-", dir="/tmp")   # private /tmp hides it anyway
+        try:
+            argv = sandbox._bwrap_prefix(sandbox.Policy("bwrap", hidden=(outside,)), [], [checkout])
+            assert outside not in argv
+        finally:
+            shutil.rmtree(outside, ignore_errors=True)
+    finally:
+        shutil.rmtree(base, ignore_errors=True)

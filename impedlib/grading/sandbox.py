@@ -552,8 +552,10 @@ def _bwrap_prefix(policy: Policy, rw: list[str], extra_roots: list[str]) -> list
                 parent = parent.parent
     for h in policy.hidden:
         h = os.path.realpath(h)
-        if not os.path.lexists(h) or h in ("/", "/tmp") or h.startswith("/tmp/"):
-            continue                       # /tmp is private anyway
+        if not os.path.lexists(h) or h in ("/", "/tmp"):
+            continue
+        if h.startswith("/tmp/") and not any(h == r or h.startswith(r + "/") for r in in_tmp):
+            continue                       # /tmp is private anyway, except what was bound back above
         if os.path.isdir(h):
             if any(n == h or n.startswith(h + "/") for n in needed):
                 continue                   # would hide the interpreter: the caller hides files instead
