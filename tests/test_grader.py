@@ -226,7 +226,8 @@ def test_cli_batch_reports_and_exit_status(course, tmp_path):
     assert cid["status"] == "invalid" and "lesson 97" in cid["error"]
     dee = json.loads((out / "json" / "dee.json").read_text())
     assert dee["score"] == 4.0 and "inferred" in dee["notes"][0]
-    assert (out / "class.csv").read_text().splitlines()[1].startswith("ann,ann,98,graded,2,passed,,1,passed,,1,passed,,4,4")
+    row = (out / "class.csv").read_text().splitlines()[1]
+    assert row.startswith("ann,ann,98,graded,2,passed,,1,passed,,1,passed,,4,4")
 
     single = _cli("grade", subs / "ann.ipynb", "--lectures", course / "lectures", "--json", out / "ann.json",
                   "--gradescope", out / "results.json", "-q")
