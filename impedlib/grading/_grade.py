@@ -8,8 +8,8 @@ process with :func:`impedlib.grading.judge`.
 
 What crosses into the kernel is only the case INPUTS (pickled by this process into the grader cell);
 what comes back is only the answer's outputs (JSON, decoded with bounds by :mod:`._encode`). The cases
-are the exercise's fixed ones plus fresh ones drawn with a seed chosen per grading run
-(:func:`secrets.randbits`, or ``GradeConfig.seed`` to replay a run) and recorded in the report as
+are the exercise's fixed ones plus fresh ones drawn with a seed chosen for each submission
+(:func:`secrets.randbits`, or ``GradeConfig.seed`` to replay a grade) and recorded in the report as
 ``"seed"``. The kernel runs with :data:`impedlib.grading.registry.GRADING_KERNEL_ENV` set, so a
 student's ``check`` call prints that it is not available and the specs are not loaded there (the
 sandbox also masks :func:`impedlib.grading._plan.secret_paths`). An answer that uses a library shortcut

@@ -201,7 +201,7 @@ class Exercise:
         Seed of the rng handed to a ``cases`` function (default 0).
     random_cases : callable(rng) -> list of Case, optional
         Draws FRESH cases with the ``numpy.random.Generator`` it is given. ``check`` never uses them; the
-        grade adds them to the fixed cases, drawn with a seed chosen per grading run (recorded in the
+        grade adds them to the fixed cases, drawn with a seed chosen for each submission (recorded in the
         report), so an answer that tabulates the cases ``check`` showed earns nothing. Every function
         exercise of the course has one (a test enforces it); value exercises have no inputs to draw.
     shortcuts : tuple of str

@@ -11,7 +11,8 @@ What it guarantees (see ``docs/grading.md`` for the instructor's guide and the l
   directory is a temporary folder, so nothing lands beside it;
 - the notebook runs as the student left it, top to bottom, with a grader cell after each exercise's
   collection point (its check cell, or its exercise cell when the check cell was deleted); the grader
-  cell receives only case inputs, fixed and freshly drawn for this run (the seed is in the report);
+  cell receives only case inputs, fixed and freshly drawn for this submission (the seed is in the
+  report, and ``--seed`` replays it);
   exercises and points come from the pristine lecture (``--lectures``) and the specs;
 - the verdict is computed here, by :func:`impedlib.grading.judge`, from the outputs the kernel returns:
   nothing the notebook prints or patches can raise a score;
@@ -31,7 +32,6 @@ The Python entry point is :func:`grade`.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import hashlib
 import os
 import pkgutil
@@ -248,7 +248,7 @@ def _preload(datas: list[bytes | None], config: GradeConfig) -> list[Path]:
                 continue
             if found:
                 lessons.add(found)
-    watch = sorted(Path(__file__).resolve().parent.glob("*.py"))
+    watch = sorted(Path(__file__).resolve().parent.rglob("*.py"))   # reports/ and lessons/ too
     for lesson in sorted(lessons):
         try:
             lecture_path, lecture = load_lecture(config.lectures, lesson)
@@ -257,9 +257,6 @@ def _preload(datas: list[bytes | None], config: GradeConfig) -> list[Path]:
         except Exception:  # noqa: BLE001 - reported per submission when it is graded
             continue
         watch.append(lecture_path)
-        module = sys.modules.get(f"impedlib.grading.lessons.lesson{lesson}")
-        if module is not None and getattr(module, "__file__", None):
-            watch.append(Path(module.__file__))
     return watch
 
 
@@ -387,14 +384,10 @@ def grade(submissions: Iterable[str | os.PathLike], *, lesson: str | None = None
     mode = sandbox.choose_mode(sandbox_mode)
     sandbox.sweep_stale()
     lectures = Path(lectures) if lectures is not None else default_lectures()
-    extra = {}
-    if seed is not None:
-        if "seed" not in {f.name for f in dataclasses.fields(GradeConfig)}:
-            raise ParameterError("this version of the grader has no seeded random cases (GradeConfig.seed)")
-        extra["seed"] = int(seed)
     config = GradeConfig(lectures=str(lectures.resolve()), lesson=lesson, timeout=float(timeout),
                          cell_timeout=float(cell_timeout), notebook_timeout=float(notebook_timeout),
-                         memory_limit=int(memory_limit_mb * 2**20), kernel_env=kernel_env, **extra)
+                         memory_limit=int(memory_limit_mb * 2**20), kernel_env=kernel_env,
+                         seed=None if seed is None else int(seed))
     # every submission is read ONCE, now, safely; kernels only ever see a private copy of their own
     datas: list[bytes | None] = []
     refused: dict[int, str] = {}
@@ -422,8 +415,6 @@ def grade(submissions: Iterable[str | os.PathLike], *, lesson: str | None = None
         rep["sandbox"] = mode
         if warning:
             rep.setdefault("warnings", []).append(warning)
-        if seed is not None:
-            rep.setdefault("seed", int(seed))
         if not changed:
             after = _snapshot(watch)
             changed.extend(sorted(k for k in before if before[k] != after.get(k)))
