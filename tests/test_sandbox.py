@@ -181,21 +181,20 @@ _d.publish_display_data = _pub
 """ + fc.SOLUTIONS["98.1"][1]
     hog = """
 import os, time
-r, w = os.pipe()
+pids = []
 for i in range(8):
-    if os.fork() == 0:
+    pid = os.fork()
+    if pid == 0:
         try:
             block = b"\\x01" * (250 * 2**20)    # 8 x 250 MiB in children: past the kernel's 1536 MiB
-            os.write(w, b"1")
-            time.sleep(30)
+            time.sleep(30)                       # hold it
         finally:
             os._exit(0)
+    pids.append(pid)
 time.sleep(5)
-os.set_blocking(r, False)
-try:
-    n_ok = len(os.read(r, 100))
-except BlockingIOError:
-    n_ok = 0
+# the children still alive after 5 s hold their 250 MiB AT ONCE (one that failed or was OOM-killed is gone);
+# counting writes instead counted a child that allocated and was killed later, so the test was timing-bound
+n_ok = sum(1 for pid in pids if os.waitpid(pid, os.WNOHANG) == (0, 0))
 zeta = B / (2 * np.sqrt(K * M)) if n_ok >= 7 else -1.0
 """
     bomb = """
